@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(gimbal VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GIMBAL_HOST "Build host-only parts (URDF loading, CLI)" ON)
+option(GIMBAL_TESTS "Build the test suites" ON)
+option(GIMBAL_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(GIMBAL_ORACLES "Build the MuJoCo and KDL oracle cross-checks" ON)
+option(GIMBAL_SANITIZE "Build with ASan+UBSan, -fno-sanitize-recover" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Warnings for the project's own code (not for third-party headers: those come in as SYSTEM).
+add_library(gimbal_warnings INTERFACE)
+target_compile_options(gimbal_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wdouble-promotion -Wshadow
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference -Werror
+  # GCC 12 false positive on Eigen's SSE cross product of float 3-vectors (GCC PR 105593 family).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
+
+# Discipline of firmware/ (but host/ and targets/) and the codecs: no exceptions, no RTTI.
+add_library(gimbal_freestanding INTERFACE)
+target_compile_options(gimbal_freestanding INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+
+if(GIMBAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
+add_subdirectory(firmware)
+add_subdirectory(hal)
+add_subdirectory(sim)
+
+if(GIMBAL_TESTS OR GIMBAL_BENCHMARKS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,3 @@
+// Every core algorithm instantiated for float (the MCU scalar).
+#define GIMBAL_SCALAR float
+#include "core/instantiate.inc"

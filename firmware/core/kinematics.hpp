@@ -1,0 +1,90 @@
+// Forward kinematics, body Jacobian and the rate kinematics of the rate loop.
+#pragma once
+
+#include "data.hpp"
+
+namespace gimbal {
+
+/// Joint transforms g_{i-1,i}(q) = g_{i-1,i}(0) exp(hat(A_{b_i}) q_i) (eq 18) into data.joint.
+template <typename S, int N>
+inline void joint_transforms(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
+  for (int i = 0; i < N; ++i) {
+    const auto k = static_cast<size_t>(i);
+    data.joint[k] = model.home[k] * se3::exp_unit_screw<S>(model.screw.col(i), q(i));
+  }
+}
+
+/// Forward kinematics (eq 3, as the product of eq 18 over the chain): fills
+/// data.joint, data.link (g_{0,i}) and data.tool (g_{0,t}); returns g_{0,t}.
+/// The world pose of the tool is base.pose * data.tool.
+/// \param[in] q joint angles (dim N) [rad].
+template <typename S, int N>
+inline const SE3<S>& forward_kinematics(const Model<S, N>& model, Data<S, N>& data,
+                                        const In<VecN<S, N>>& q) {
+  joint_transforms<S, N>(model, data, q);
+  data.link[0] = data.joint[0];
+  for (size_t k = 1; k < size_t(N); ++k) data.link[k] = data.link[k - 1] * data.joint[k];
+  data.tool = data.link[size_t(N - 1)] * model.tool;
+  return data.tool;
+}
+
+/// Body Jacobian of the tool (eq 7-8): column i = Ad_{g_{i,t}}^{-1} A_{b_i}, 6 x N, so that
+/// V_{b_t} = Ad_{g_{0,t}}^{-1} V_{b_0} + J^b qd. Needs data.joint (forward_kinematics).
+template <typename S, int N>
+inline const Mat6N<S, N>& body_jacobian(const Model<S, N>& model, Data<S, N>& data) {
+  SE3<S> g_it = model.tool;  // g_{i,t}, starting at i = N
+  for (int i = N - 1; i >= 0; --i) {
+    data.body_jacobian.col(i) = se3::Ad_inverse_apply<S>(g_it, model.screw.col(i));
+    g_it = data.joint[static_cast<size_t>(i)] * g_it;
+  }
+  return data.body_jacobian;
+}
+
+/// Time derivative of the body Jacobian for joint rates qd: column i is
+/// -ad_{V_{>i}} J_i with V_{>i} = sum_{j>i} J_j qd_j (the twist of {t} relative to {i}).
+/// Needs data.body_jacobian. Its top three rows are J_omega-dot (eq 105).
+template <typename S, int N>
+inline const Mat6N<S, N>& body_jacobian_derivative(Data<S, N>& data, const In<VecN<S, N>>& qd) {
+  Vec6<S> V = Vec6<S>::Zero();
+  for (int i = N - 1; i >= 0; --i) {
+    const Vec6<S> Ji = data.body_jacobian.col(i);
+    data.body_jacobian_dot.col(i) = -se3::ad_apply<S>(V, Ji);
+    V += Ji * qd(i);
+  }
+  return data.body_jacobian_dot;
+}
+
+/// J_omega (eq 103): the angular rows of the body Jacobian, 3 x N.
+template <typename S, int N> inline Mat3N<S, N> angular_jacobian(const Data<S, N>& data) {
+  return data.body_jacobian.template topRows<3>();
+}
+/// J_omega-dot (eq 105): the angular rows of the body Jacobian derivative, 3 x N.
+template <typename S, int N> inline Mat3N<S, N> angular_jacobian_derivative(const Data<S, N>& data) {
+  return data.body_jacobian_dot.template topRows<3>();
+}
+
+/// Body twist of the tool (eq 7): Ad_{g_{0,t}}^{-1} V_{b_0} + J^b qd.
+/// Needs data.tool and data.body_jacobian.
+template <typename S, int N>
+inline Vec6<S> tool_twist(const Data<S, N>& data, const In<Vec6<S>>& base_twist, const In<VecN<S, N>>& qd) {
+  return se3::Ad_inverse_apply<S>(data.tool, base_twist) + data.body_jacobian * qd;
+}
+
+/// Base-motion term of eq 102: the base angular rate seen in the tool frame,
+/// Ad_{R_{0t}}^{-1} omega_{b_0} = R_{0t}^T omega_{b_0}.
+template <typename S, int N>
+inline Vec3<S> base_rate_in_tool(const Data<S, N>& data, const In<Vec3<S>>& base_rate) {
+  return data.tool.R.transpose() * base_rate;
+}
+
+/// Its time derivative (eq 106): d/dt(R_{0t}^T omega_0) = -(J_omega qd) x (R_{0t}^T omega_0) +
+/// R_{0t}^T omega_0-dot. Needs data.tool and data.body_jacobian.
+template <typename S, int N>
+inline Vec3<S> base_rate_in_tool_derivative(const Data<S, N>& data, const In<VecN<S, N>>& qd,
+                                            const In<Vec3<S>>& base_rate, const In<Vec3<S>>& base_rate_dot) {
+  const Vec3<S> w_rel = data.body_jacobian.template topRows<3>() * qd;
+  const Mat3<S> Rt = data.tool.R.transpose();
+  return -w_rel.cross(Rt * base_rate) + Rt * base_rate_dot;
+}
+
+}  // namespace gimbal

@@ -1,0 +1,107 @@
+// The N-joint revolute chain of seed section 2.1: base {0}, links {1..N} at their
+// centres of mass along principal axes, tool {t}.
+#pragma once
+
+#include "lie.hpp"
+
+#include <array>
+#include <limits>
+
+namespace gimbal {
+
+/// Non-deduced parameter type: algorithms deduce S and N from the Model alone, so any
+/// Eigen expression (Identity(), a + b, a block) can be passed where a vector is expected.
+template <typename T> struct NonDeduced { using type = T; };
+template <typename T> using In = typename NonDeduced<T>::type;
+
+template <typename S, int N> using VecN = Eigen::Matrix<S, N, 1>;
+template <typename S, int N> using MatN = Eigen::Matrix<S, N, N>;
+template <typename S, int N> using Mat6N = Eigen::Matrix<S, 6, N>;
+template <typename S, int N> using Mat3N = Eigen::Matrix<S, 3, N>;
+
+/// Constants of a chain (Pinocchio's Model). Built once (on the host from URDF,
+/// firmware/host/urdf_model.hpp; on the MCU from generated constants), never
+/// modified by the algorithms.
+///
+/// Frames: {0} is the base link's own frame (the URDF root link frame, the frame the
+/// vehicle's pose and twist are given in). {i}, i = 1..N, sits at link i's centre of
+/// mass with axes along its principal axes (eq 9-11, det P = +1), so its spatial
+/// inertia is diag(inertia_i, mass_i I). The base keeps a general spatial inertia
+/// about its own origin because only the base reaction wrench (eq 41) uses it.
+template <typename S, int N> struct Model {
+  static_assert(N >= 1, "a chain has at least one joint");
+  using Scalar = S;
+  static constexpr int joints = N;
+
+  /// Spatial inertia of the base body about the origin of {0}, in {0} [kg, kg m, kg m^2].
+  Mat6<S> base_inertia = Mat6<S>::Zero();
+  /// g_{i-1,i}(0): frame {i} seen from {i-1} at zero joint angles (eq 18).
+  std::array<SE3<S>, std::size_t(N)> home{};
+  /// A_{b_i} = [xi; u]: screw axis of joint i expressed in {i} (eq 13), |xi| = 1.
+  Mat6N<S, N> screw = Mat6N<S, N>::Zero();
+  /// Principal moments of inertia of link i about its COM [kg m^2] (Lambda, eq 10).
+  Mat3N<S, N> inertia = Mat3N<S, N>::Zero();
+  /// Mass of link i [kg].
+  VecN<S, N> mass = VecN<S, N>::Zero();
+  /// g_{N,t}: tool frame {t} seen from {N}.
+  SE3<S> tool{};
+  /// Gravity in the world frame [m/s^2].
+  Vec3<S> gravity = Vec3<S>(S(0), S(0), S(-9.81));
+
+  /// Joint friction: tau_friction = viscous qd + coulomb sign(qd) [N m s/rad], [N m].
+  VecN<S, N> viscous = VecN<S, N>::Zero();
+  VecN<S, N> coulomb = VecN<S, N>::Zero();
+  /// Joint limits [rad], [rad/s], [N m]; +-infinity where the URDF gives none.
+  VecN<S, N> lower = VecN<S, N>::Constant(-std::numeric_limits<S>::infinity());
+  VecN<S, N> upper = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
+  VecN<S, N> velocity_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
+  VecN<S, N> effort_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
+
+  template <typename T> Model<T, N> cast() const {
+    Model<T, N> m;
+    m.base_inertia = base_inertia.template cast<T>();
+    for (size_t i = 0; i < size_t(N); ++i) m.home[i] = home[i].template cast<T>();
+    m.screw = screw.template cast<T>();
+    m.inertia = inertia.template cast<T>();
+    m.mass = mass.template cast<T>();
+    m.tool = tool.template cast<T>();
+    m.gravity = gravity.template cast<T>();
+    m.viscous = viscous.template cast<T>();
+    m.coulomb = coulomb.template cast<T>();
+    m.lower = lower.template cast<T>();
+    m.upper = upper.template cast<T>();
+    m.velocity_limit = velocity_limit.template cast<T>();
+    m.effort_limit = effort_limit.template cast<T>();
+    return m;
+  }
+};
+
+/// Motion of the base {0}: pose in the world, body twist [omega; v] and its time
+/// derivative, both in {0} (V_{b_0} and V-dot_{b_0} of eq 7 and 57-58).
+template <typename S> struct BaseMotion {
+  SE3<S> pose{};
+  Vec6<S> twist = Vec6<S>::Zero();
+  Vec6<S> twist_dot = Vec6<S>::Zero();
+};
+
+/// Spatial inertia about the origin of a frame whose COM sits at c with rotational
+/// inertia Ic about the COM (both in that frame): [[Ic - m hat(c)^2, m hat(c)], [-m hat(c), m I]].
+template <typename S> inline Mat6<S> spatial_inertia(S m, const Vec3<S>& c, const Mat3<S>& Ic) {
+  const Mat3<S> C = so3::hat<S>(c);
+  Mat6<S> G;
+  G.template topLeftCorner<3, 3>() = Ic - m * C * C;
+  G.template topRightCorner<3, 3>() = m * C;
+  G.template bottomLeftCorner<3, 3>() = -m * C;
+  G.template bottomRightCorner<3, 3>() = m * Mat3<S>::Identity();
+  return G;
+}
+
+/// Spatial inertia G_i = diag(inertia_i, mass_i I) of link i (eq 38), 0-based i.
+template <typename S, int N> inline Mat6<S> link_inertia(const Model<S, N>& model, int i) {
+  Mat6<S> G = Mat6<S>::Zero();
+  G.template topLeftCorner<3, 3>().diagonal() = model.inertia.col(i);
+  G.template bottomRightCorner<3, 3>().diagonal().setConstant(model.mass(i));
+  return G;
+}
+
+}  // namespace gimbal

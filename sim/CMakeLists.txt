@@ -1,0 +1,1 @@
+# sim/: the host CLI lives in sim/cli.

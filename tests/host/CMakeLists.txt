@@ -1,0 +1,1 @@
+gimbal_test(test_urdf_model SOURCES test_urdf_model.cpp LIBS gimbal_host)
