@@ -10,9 +10,9 @@ namespace gimbal {
 /// Buffers written by the algorithms; allocate one per thread of control, once.
 /// Every member has fixed size: using it never touches the heap.
 template <typename S, int N> struct Data {
-  /// g_{i-1,i}(q) = g_{i-1,i}(0) exp(hat(A_i) q_i), eq 18 (index i-1).
+  /// g_{J_{i-1},J_i}(q): eq 18 between the joint-aligned frames of Model::finalize (index i-1).
   std::array<SE3<S>, std::size_t(N)> joint{};
-  /// g_{0,i}(q): link frames seen from the base (forward_kinematics).
+  /// g_{0,J_i}(q): joint frames seen from the base (forward_kinematics).
   std::array<SE3<S>, std::size_t(N)> link{};
   /// g_{0,t}(q): tool frame seen from the base (forward_kinematics).
   SE3<S> tool{};
@@ -22,7 +22,8 @@ template <typename S, int N> struct Data {
   Mat6N<S, N> body_jacobian_dot = Mat6N<S, N>::Zero();
 
   /// Link body twists V_{b_i}, accelerations V-dot_{b_i} (gravity folded in) and
-  /// wrenches F_{i-1,i} that link i-1 applies to link i, all in {i} (eq 20, 28, 37).
+  /// wrenches F_{i-1,i} that link i-1 applies to link i (eq 20, 28, 37), all expressed in
+  /// the joint frame {J_i}; Ad_{T_i}^{-1} (T_i = model.joint_frame) maps them to {i}.
   std::array<Vec6<S>, std::size_t(N)> twist{};
   std::array<Vec6<S>, std::size_t(N)> accel{};
   std::array<Vec6<S>, std::size_t(N)> wrench{};

@@ -19,47 +19,70 @@ inline VecN<S, N> friction_torque(const Model<S, N>& model, const In<VecN<S, N>>
 
 namespace detail {
 
-// G_i V for the diagonal link inertia diag(inertia_i, mass_i I) (eq 38).
-template <typename S, int N>
-inline Vec6<S> link_inertia_apply(const Model<S, N>& model, int i, const In<Vec6<S>>& V) {
-  Vec6<S> r;
-  r << model.inertia.col(i).cwiseProduct(V.template head<3>()), model.mass(i) * V.template tail<3>();
-  return r;
-}
-
-// One recursive Newton-Euler pass (eq 20, 28, corrected 37): fills data.twist,
-// data.accel, data.wrench, data.tau (no friction) and data.base_wrench.
-// accel0 already carries gravity as a fictitious upward acceleration of the base.
+// One recursive Newton-Euler pass (eq 20, 28, corrected 37 and 41) in the joint frames
+// {J_i}, where A_i = [e_z; h_i e_z]: fills data.joint, data.twist, data.accel, data.wrench,
+// data.tau (no friction) and data.base_wrench. accel0 carries gravity as a fictitious
+// upward acceleration of the base. Twists and wrenches are handled as (angular, linear)
+// 3-vector pairs to keep the per-tick path free of 6-vector shuffles.
 template <typename S, int N>
 inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<S>>& twist0,
                       const In<Vec6<S>>& accel0, const In<VecN<S, N>>& q, const In<VecN<S, N>>& qd,
                       const In<VecN<S, N>>& qdd, const In<Vec6<S>>& tip_wrench) {
   joint_transforms<S, N>(model, data, q);
-  // Forward: V_i = Ad^{-1} V_{i-1} + A_i qd_i (eq 20); V-dot_i = Ad^{-1} V-dot_{i-1} +
-  // ad_{V_i} A_i qd_i + A_i qdd_i (eq 28).
-  Vec6<S> V = twist0, A = accel0;
+  // Forward: V_i = Ad^{-1} V_{i-1} + A_i qd_i (eq 20);
+  // V-dot_i = Ad^{-1} V-dot_{i-1} + ad_{V_i} A_i qd_i + A_i qdd_i (eq 28).
+  Vec3<S> w = twist0.template head<3>(), v = twist0.template tail<3>();
+  Vec3<S> a = accel0.template head<3>(), b = accel0.template tail<3>();
   for (int i = 0; i < N; ++i) {
-    const auto k = static_cast<size_t>(i);
-    const Vec6<S> Ai = model.screw.col(i);
-    V = se3::Ad_inverse_apply<S>(data.joint[k], V) + Ai * qd(i);
-    A = se3::Ad_inverse_apply<S>(data.joint[k], A) + se3::ad_apply<S>(V, Ai) * qd(i) + Ai * qdd(i);
-    data.twist[k] = V;
-    data.accel[k] = A;
+    const auto k = static_cast<std::size_t>(i);
+    const SE3<S>& g = data.joint[k];
+    const S h = model.pitch(i), qdi = qd(i);
+    const Vec3<S> vn = g.R.transpose() * (v - g.p.cross(w));
+    const Vec3<S> bn = g.R.transpose() * (b - g.p.cross(a));
+    w = g.R.transpose() * w;
+    a = g.R.transpose() * a;
+    v = vn;
+    b = bn;
+    w.z() += qdi;
+    v.z() += h * qdi;
+    // ad_{V_i} A_i = [w x e_z; v x e_z + h w x e_z], with x x e_z = (x_y, -x_x, 0).
+    a.x() += w.y() * qdi;
+    a.y() -= w.x() * qdi;
+    a.z() += qdd(i);
+    b.x() += (v.y() + h * w.y()) * qdi;
+    b.y() -= (v.x() + h * w.x()) * qdi;
+    b.z() += h * qdd(i);
+    data.twist[k] << w, v;
+    data.accel[k] << a, b;
   }
   // Backward (corrected eq 37): F_i = G_i V-dot_i - ad_{V_i}^T G_i V_i + Ad_{g_{i,i+1}}^{-T} F_{i+1};
   // the tool passes on -F_tip, the wrench link N applies to the environment (eq 59).
-  Vec6<S> F = se3::Ad_inverse_transpose_apply<S>(model.tool, Vec6<S>(-tip_wrench));
+  const Vec6<S> Ft = se3::Ad_inverse_transpose_apply<S>(model.joint_tool, Vec6<S>(-tip_wrench));
+  Vec3<S> fm = Ft.template head<3>(), ff = Ft.template tail<3>();
   for (int i = N - 1; i >= 0; --i) {
-    const auto k = static_cast<size_t>(i);
-    F = detail::link_inertia_apply(model, i, data.accel[k]) -
-        se3::ad_transpose_apply<S>(data.twist[k], detail::link_inertia_apply(model, i, data.twist[k])) + F;
-    data.wrench[k] = F;
-    data.tau(i) = model.screw.col(i).dot(F);  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
-    F = se3::Ad_inverse_transpose_apply<S>(data.joint[k], F);
+    const auto k = static_cast<std::size_t>(i);
+    const S m = model.mass(i);
+    const Vec3<S> hc = model.joint_first_moment.col(i);
+    const Mat3<S>& I = model.joint_inertia[k];
+    const Vec3<S> wi = data.twist[k].template head<3>(), vi = data.twist[k].template tail<3>();
+    const Vec3<S> ai = data.accel[k].template head<3>(), bi = data.accel[k].template tail<3>();
+    // G V = [I w + h x v; m v - h x w] for the spatial inertia about the origin of {J_i}.
+    const Vec3<S> pm = I * wi + hc.cross(vi), pf = m * vi - hc.cross(wi);
+    // ad_V^T P = [P_m x w + P_f x v; P_f x w]
+    fm += I * ai + hc.cross(bi) - pm.cross(wi) - pf.cross(vi);
+    ff += m * bi - hc.cross(ai) - pf.cross(wi);
+    data.wrench[k] << fm, ff;
+    data.tau(i) = fm.z() + model.pitch(i) * ff.z();  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
+    // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f].
+    const SE3<S>& g = data.joint[k];
+    ff = g.R * ff;
+    fm = g.R * fm + g.p.cross(ff);
   }
   // Base (corrected eq 41): F_{f,0} = G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 + Ad_{g_{0,1}}^{-T} F_{0,1}.
+  Vec6<S> F1;
+  F1 << fm, ff;
   data.base_wrench = model.base_inertia * accel0 -
-                     se3::ad_transpose_apply<S>(twist0, Vec6<S>(model.base_inertia * twist0)) + F;
+                     se3::ad_transpose_apply<S>(twist0, Vec6<S>(model.base_inertia * twist0)) + F1;
 }
 
 // Base acceleration with gravity folded in: V-dot_0 - [0; R_0^T g].
@@ -120,22 +143,20 @@ template <typename S> struct CompositeInertia {
   S m;
   Vec3<S> h;
   Mat3<S> I;
-  /// G A for a twist A: [I w + h x v; m v - h x w].
-  Vec6<S> apply(const In<Vec6<S>>& A) const {
-    Vec6<S> r;
-    const Vec3<S> w = A.template head<3>(), v = A.template tail<3>();
-    r << I * w + h.cross(v), m * v - h.cross(w);
-    return r;
-  }
   /// The same body seen from the parent frame a, for g = g_{a,b}: Ad_g^{-T} G Ad_g^{-1}.
+  /// I_a = R I_b R^T - m (hat(c_a)^2 - hat(R c_b)^2) with c_a = R c_b + p: shift the
+  /// rotated inertia from the (rotated) child origin to the parent origin.
   CompositeInertia in_parent(const SE3<S>& g) const {
     const Vec3<S> hr = g.R * h;
-    const Mat3<S> C = so3::hat<S>(h);
-    // rotational inertia about the COM, rotated, then shifted to a's origin
-    const Mat3<S> Ic = I + (C * C) / m;
     const Vec3<S> ha = hr + m * g.p;
-    const Mat3<S> Ca = so3::hat<S>(ha);
-    return CompositeInertia{m, ha, g.R * Ic * g.R.transpose() - (Ca * Ca) / m};
+    // m hat(c_a)^2 - m hat(R c_b)^2 = hat(p) hat(hr) + hat(hr) hat(p) + m hat(p)^2 in closed form:
+    // for y x (z x .) terms, X Y + Y X = y z^T + z y^T - 2 (y . z) I.
+    Mat3<S> shift = g.p * hr.transpose();
+    shift += shift.transpose().eval();
+    shift.diagonal().array() -= S(2) * g.p.dot(hr);
+    Mat3<S> pp = m * g.p * g.p.transpose();
+    pp.diagonal().array() -= m * g.p.squaredNorm();
+    return CompositeInertia{m, ha, g.R * I * g.R.transpose() - shift - pp};
   }
 };
 
@@ -144,19 +165,27 @@ template <typename S> struct CompositeInertia {
 template <typename S, int N>
 inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
   joint_transforms<S, N>(model, data, q);
-  CompositeInertia<S> Ic{model.mass(N - 1), Vec3<S>::Zero(), model.inertia.col(N - 1).asDiagonal()};
+  CompositeInertia<S> Ic{model.mass(N - 1), model.joint_first_moment.col(N - 1),
+                         model.joint_inertia[std::size_t(N - 1)]};
   for (int i = N - 1; i >= 0; --i) {
+    const auto k = static_cast<std::size_t>(i);
     if (i < N - 1) {
-      Ic = Ic.in_parent(data.joint[static_cast<size_t>(i + 1)]);
+      Ic = Ic.in_parent(data.joint[k + 1]);
       Ic.m += model.mass(i);
-      Ic.I.diagonal() += model.inertia.col(i);
+      Ic.h += model.joint_first_moment.col(i);
+      Ic.I += model.joint_inertia[k];
     }
-    // F = Ic_i A_i carried up the chain: M_ji = A_j^T Ad^{-T}...Ad^{-T} F.
-    Vec6<S> F = Ic.apply(model.screw.col(i));
-    data.M(i, i) = model.screw.col(i).dot(F);
+    // F = Ic_i A_i with A_i = [e_z; h_i e_z], carried up the chain: M_ji = A_j^T Ad^{-T}...F.
+    const S hp = model.pitch(i);
+    Vec3<S> fm = Ic.I.col(2) + hp * Ic.h.cross(Vec3<S>::UnitZ());
+    Vec3<S> ff = hp * Ic.m * Vec3<S>::UnitZ() - Ic.h.cross(Vec3<S>::UnitZ());
+    data.M(i, i) = fm.z() + hp * ff.z();
     for (int j = i - 1; j >= 0; --j) {
-      F = se3::Ad_inverse_transpose_apply<S>(data.joint[static_cast<size_t>(j + 1)], F);
-      data.M(j, i) = data.M(i, j) = model.screw.col(j).dot(F);
+      const SE3<S>& g = data.joint[static_cast<std::size_t>(j + 1)];
+      const Vec3<S> rf = g.R * ff;
+      fm = g.R * fm + g.p.cross(rf);
+      ff = rf;
+      data.M(j, i) = data.M(i, j) = fm.z() + model.pitch(j) * ff.z();
     }
   }
   return data.M;

@@ -5,17 +5,24 @@
 
 namespace gimbal {
 
-/// Joint transforms g_{i-1,i}(q) = g_{i-1,i}(0) exp(hat(A_{b_i}) q_i) (eq 18) into data.joint.
+/// Joint transforms g_{J_{i-1},J_i}(q) = X_i exp([e_z; h_i e_z] q_i) (eq 18 in the joint-aligned
+/// frames of Model::finalize: a rotation about z and a shift h_i q_i along it) into data.joint.
 template <typename S, int N>
 inline void joint_transforms(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
   for (int i = 0; i < N; ++i) {
-    const auto k = static_cast<size_t>(i);
-    data.joint[k] = model.home[k] * se3::exp_unit_screw<S>(model.screw.col(i), q(i));
+    const auto k = static_cast<std::size_t>(i);
+    const SE3<S>& X = model.joint_home[k];
+    const S s = std::sin(q(i)), c = std::cos(q(i));
+    SE3<S>& g = data.joint[k];
+    g.R.col(0) = c * X.R.col(0) + s * X.R.col(1);
+    g.R.col(1) = c * X.R.col(1) - s * X.R.col(0);
+    g.R.col(2) = X.R.col(2);
+    g.p = X.p + X.R.col(2) * (model.pitch(i) * q(i));
   }
 }
 
-/// Forward kinematics (eq 3, as the product of eq 18 over the chain): fills
-/// data.joint, data.link (g_{0,i}) and data.tool (g_{0,t}); returns g_{0,t}.
+/// Forward kinematics (eq 3, as the product of eq 18 over the chain): fills data.joint,
+/// data.link (g_{0,J_i}) and data.tool (g_{0,t}); returns g_{0,t}.
 /// The world pose of the tool is base.pose * data.tool.
 /// \param[in] q joint angles (dim N) [rad].
 template <typename S, int N>
@@ -23,8 +30,8 @@ inline const SE3<S>& forward_kinematics(const Model<S, N>& model, Data<S, N>& da
                                         const In<VecN<S, N>>& q) {
   joint_transforms<S, N>(model, data, q);
   data.link[0] = data.joint[0];
-  for (size_t k = 1; k < size_t(N); ++k) data.link[k] = data.link[k - 1] * data.joint[k];
-  data.tool = data.link[size_t(N - 1)] * model.tool;
+  for (std::size_t k = 1; k < std::size_t(N); ++k) data.link[k] = data.link[k - 1] * data.joint[k];
+  data.tool = data.link[std::size_t(N - 1)] * model.joint_tool;
   return data.tool;
 }
 
@@ -32,10 +39,12 @@ inline const SE3<S>& forward_kinematics(const Model<S, N>& model, Data<S, N>& da
 /// V_{b_t} = Ad_{g_{0,t}}^{-1} V_{b_0} + J^b qd. Needs data.joint (forward_kinematics).
 template <typename S, int N>
 inline const Mat6N<S, N>& body_jacobian(const Model<S, N>& model, Data<S, N>& data) {
-  SE3<S> g_it = model.tool;  // g_{i,t}, starting at i = N
+  SE3<S> g = model.joint_tool;  // g_{J_i,t}, starting at i = N
   for (int i = N - 1; i >= 0; --i) {
-    data.body_jacobian.col(i) = se3::Ad_inverse_apply<S>(g_it, model.screw.col(i));
-    g_it = data.joint[static_cast<size_t>(i)] * g_it;
+    Vec6<S> A;  // the screw of joint i in {J_i}
+    A << S(0), S(0), S(1), S(0), S(0), model.pitch(i);
+    data.body_jacobian.col(i) = se3::Ad_inverse_apply<S>(g, A);
+    g = data.joint[static_cast<std::size_t>(i)] * g;
   }
   return data.body_jacobian;
 }

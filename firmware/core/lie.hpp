@@ -228,10 +228,18 @@ template <typename S> inline SE3<S> exp_unit_screw(const Vec6<S>& A, S theta) {
   const Vec3<S> xi = A.template head<3>();
   const Vec3<S> u = A.template tail<3>();
   const S s = std::sin(theta), c = std::cos(theta);
-  const Mat3<S> X = so3::hat<S>(xi);
+  // hat(xi)^2 = xi xi^T - I for a unit xi.
   SE3<S> g;
-  g.R = Mat3<S>::Identity() + s * X + (S(1) - c) * (X * X);
-  g.p = (Mat3<S>::Identity() - g.R) * xi.cross(u) + xi * (xi.dot(u) * theta);
+  g.R.noalias() = ((S(1) - c) * xi) * xi.transpose();
+  g.R.diagonal().array() += c;
+  g.R(0, 1) -= s * xi.z();
+  g.R(1, 0) += s * xi.z();
+  g.R(0, 2) += s * xi.y();
+  g.R(2, 0) -= s * xi.y();
+  g.R(1, 2) -= s * xi.x();
+  g.R(2, 1) += s * xi.x();
+  const Vec3<S> w = xi.cross(u);
+  g.p.noalias() = w - g.R * w + xi * (xi.dot(u) * theta);
   return g;
 }
 

@@ -57,6 +57,58 @@ template <typename S, int N> struct Model {
   VecN<S, N> velocity_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
   VecN<S, N> effort_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
 
+  /// \name Derived constants, written by finalize() from the parameters above
+  /// (quiet NaN until then, so an unfinalised model poisons every result).
+  /// The recursions run in joint-aligned frames {J_i}: origin on joint axis i, z along
+  /// xi_i. Eq 20, 28, 37 and 41 hold in any body-fixed frame (a change of frame
+  /// V' = Ad^{-1} V commutes with them); in {J_i} the exponential of eq 18 is a rotation
+  /// about z (12 flops instead of a Rodrigues formula) and tau_i is one wrench component.
+  /// @{
+  /// T_i = g_{i,J_i}: joint frame i seen from the COM frame {i}.
+  std::array<SE3<S>, std::size_t(N)> joint_frame = nan_transforms();
+  /// X_i = g_{J_{i-1},J_i}(0) (with {J_0} = {0}), so g_{J_{i-1},J_i}(q) = X_i exp([e_z; h_i e_z] q_i).
+  std::array<SE3<S>, std::size_t(N)> joint_home = nan_transforms();
+  /// Pitch h_i = xi_i . u_i of each screw (0 for a revolute joint) [m/rad].
+  VecN<S, N> pitch = VecN<S, N>::Constant(std::numeric_limits<S>::quiet_NaN());
+  /// Link inertias in {J_i}: mass m_i, first moment m_i c (COM c in {J_i}) [kg m] and
+  /// rotational inertia about the origin of {J_i} [kg m^2].
+  Mat3N<S, N> joint_first_moment = Mat3N<S, N>::Constant(std::numeric_limits<S>::quiet_NaN());
+  std::array<Mat3<S>, std::size_t(N)> joint_inertia = nan_matrices();
+  /// g_{J_N,t}: the tool seen from the last joint frame.
+  SE3<S> joint_tool = nan_transforms()[0];
+  /// @}
+
+  /// Computes the derived constants; call after setting or changing any parameter.
+  void finalize() {
+    for (int i = 0; i < N; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const Vec3<S> xi = screw.col(i).template head<3>().normalized();
+      const Vec3<S> u = screw.col(i).template tail<3>();
+      pitch(i) = xi.dot(u);
+      // x axis: perpendicular to xi, from the coordinate axis least aligned with it.
+      Vec3<S> e = Vec3<S>::Zero();
+      int least = 0;
+      xi.cwiseAbs().minCoeff(&least);
+      e(least) = S(1);
+      const Vec3<S> x = e.cross(xi).normalized();
+      SE3<S> T;
+      T.R.col(0) = x;
+      T.R.col(1) = xi.cross(x);
+      T.R.col(2) = xi;
+      T.p = xi.cross(u);  // the point of the axis closest to the COM
+      joint_frame[k] = T;
+      const SE3<S> prev = i == 0 ? SE3<S>::Identity() : joint_frame[k - 1];
+      joint_home[k] = prev.inverse() * home[k] * T;
+      // Link inertia seen from {J_i}: COM at c = -R^T p, rotational inertia shifted to the origin.
+      const Vec3<S> c = -(T.R.transpose() * T.p);
+      const Mat3<S> Ic = T.R.transpose() * inertia.col(i).asDiagonal() * T.R;
+      const Mat3<S> C = so3::hat<S>(c);
+      joint_first_moment.col(i) = mass(i) * c;
+      joint_inertia[k] = Ic - mass(i) * C * C;
+    }
+    joint_tool = joint_frame[std::size_t(N - 1)].inverse() * tool;
+  }
+
   template <typename T> Model<T, N> cast() const {
     Model<T, N> m;
     m.base_inertia = base_inertia.template cast<T>();
@@ -72,7 +124,23 @@ template <typename S, int N> struct Model {
     m.upper = upper.template cast<T>();
     m.velocity_limit = velocity_limit.template cast<T>();
     m.effort_limit = effort_limit.template cast<T>();
+    m.finalize();
     return m;
+  }
+
+ private:
+  static std::array<SE3<S>, std::size_t(N)> nan_transforms() {
+    std::array<SE3<S>, std::size_t(N)> a{};
+    for (auto& g : a) {
+      g.R.setConstant(std::numeric_limits<S>::quiet_NaN());
+      g.p.setConstant(std::numeric_limits<S>::quiet_NaN());
+    }
+    return a;
+  }
+  static std::array<Mat3<S>, std::size_t(N)> nan_matrices() {
+    std::array<Mat3<S>, std::size_t(N)> a{};
+    for (auto& m : a) m.setConstant(std::numeric_limits<S>::quiet_NaN());
+    return a;
   }
 };
 

@@ -68,6 +68,7 @@ template <int N> Model<double, N> UrdfChain::model() const {
     m.effort_limit(i) = effort_limit[k];
   }
   m.tool = tool;
+  m.finalize();
   return m;
 }
 
