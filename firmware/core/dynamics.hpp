@@ -160,11 +160,9 @@ template <typename S> struct CompositeInertia {
   }
 };
 
-/// Joint-space inertia M(q) (eq 73a, M = (L A)^T G (L A)), computed directly by the composite
-/// rigid-body recursion rather than by N calls of RNEA. Writes and returns data.M (N x N).
-template <typename S, int N>
-inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
-  joint_transforms<S, N>(model, data, q);
+namespace detail {
+// The composite-rigid-body recursion on the joint transforms already in data.joint.
+template <typename S, int N> inline void mass_matrix_from_joints(const Model<S, N>& model, Data<S, N>& data) {
   CompositeInertia<S> Ic{model.mass(N - 1), model.joint_first_moment.col(N - 1),
                          model.joint_inertia[std::size_t(N - 1)]};
   for (int i = N - 1; i >= 0; --i) {
@@ -188,6 +186,15 @@ inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data,
       data.M(j, i) = data.M(i, j) = fm.z() + model.pitch(j) * ff.z();
     }
   }
+}
+}  // namespace detail
+
+/// Joint-space inertia M(q) (eq 73a, M = (L A)^T G (L A)), computed directly by the composite
+/// rigid-body recursion rather than by N calls of RNEA. Writes and returns data.M (N x N).
+template <typename S, int N>
+inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
+  joint_transforms<S, N>(model, data, q);
+  detail::mass_matrix_from_joints<S, N>(model, data);
   return data.M;
 }
 
@@ -201,7 +208,7 @@ inline const VecN<S, N>& forward_dynamics(const Model<S, N>& model, Data<S, N>& 
                                           const In<VecN<S, N>>& qd, const In<VecN<S, N>>& tau,
                                           const In<Vec6<S>>& tip_wrench = Vec6<S>::Zero()) {
   const VecN<S, N> b = rnea<S, N>(model, data, base, q, qd, VecN<S, N>::Zero(), tip_wrench);
-  mass_matrix(model, data, q);
+  detail::mass_matrix_from_joints<S, N>(model, data);  // rnea left g_{i-1,i}(q) in data.joint
   data.llt.compute(data.M);
   data.qdd = data.llt.solve(tau - b);
   return data.qdd;
