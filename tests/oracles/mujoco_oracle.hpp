@@ -31,15 +31,20 @@
 
 struct mjModel_;
 struct mjData_;
-struct mjVFS_;
 
 namespace gimbal::oracle {
 
+/// The model always has the free base; a fixed base is the special case of zero base twist
+/// and twist_dot (the joint torques are the same), its orientation given by the quaternion.
+/// Not thread-safe (one mjData per oracle).
 class MujocoOracle {
  public:
   /// Loads the URDF (the chain runs from the root link to tool_link, or to the only leaf).
+  /// diagonalise_inertias = false hands MuJoCo the full tensors (its own compile-time
+  /// diagonalisation, about 1e-9 accurate): only for measuring that error.
   /// \throws std::runtime_error when the file cannot be read or is not a serial chain.
-  explicit MujocoOracle(const std::string& urdf_path, const std::string& tool_link = "");
+  explicit MujocoOracle(const std::string& urdf_path, const std::string& tool_link = "",
+                        bool diagonalise_inertias = true);
   ~MujocoOracle();
   MujocoOracle(const MujocoOracle&) = delete;
   MujocoOracle& operator=(const MujocoOracle&) = delete;
@@ -77,13 +82,15 @@ class MujocoOracle {
   /// Momentum of the whole system (all bodies) in the world frame, [angular about the world
   /// origin; linear], from MuJoCo's forward kinematics and velocities (not from mj_inverse).
   Vector6d momentum(const State& s);
+  /// Centre of mass of the whole system (all bodies) in the world, MuJoCo kinematics.
+  Eigen::Vector3d center_of_mass_world(const State& s);
   /// Total gravity wrench on all bodies in the world frame, [moment about the world origin;
   /// force], for the positions of s.
   Vector6d gravity_wrench_world(const State& s);
 
-  /// Self-check of the import: the largest absolute difference between the spatial
-  /// inertia data MuJoCo compiled (mass, COM, rotational inertia rebuilt from
-  /// body_inertia/body_iquat) and the URDF's, over all links [SI].
+  /// Self-check of the import: the largest difference between the inertial data MuJoCo
+  /// compiled (mass, COM, rotational inertia rebuilt from body_inertia/body_iquat) and the
+  /// URDF's, over all links: relative for mass and inertia tensor, absolute for the COM [m].
   double import_inertia_error() const { return import_inertia_error_; }
   /// The same for MuJoCo's own import of the raw URDF (full tensors diagonalised by
   /// MuJoCo's compiler): what the preprocessing avoids.
