@@ -37,10 +37,10 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     const auto k = static_cast<std::size_t>(i);
     const SE3<S>& g = data.joint[k];
     const S h = model.pitch(i), qdi = qd(i);
-    const Vec3<S> vn = g.R.transpose() * (v - g.p.cross(w));
-    const Vec3<S> bn = g.R.transpose() * (b - g.p.cross(a));
-    w = g.R.transpose() * w;
-    a = g.R.transpose() * a;
+    const Vec3<S> vn = mul_transpose<S>(g.R, v - cross<S>(g.p, w));
+    const Vec3<S> bn = mul_transpose<S>(g.R, b - cross<S>(g.p, a));
+    w = mul_transpose<S>(g.R, w);
+    a = mul_transpose<S>(g.R, a);
     v = vn;
     b = bn;
     w.z() += qdi;
@@ -57,8 +57,12 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
   }
   // Backward (corrected eq 37): F_i = G_i V-dot_i - ad_{V_i}^T G_i V_i + Ad_{g_{i,i+1}}^{-T} F_{i+1};
   // the tool passes on -F_tip, the wrench link N applies to the environment (eq 59).
-  const Vec6<S> Ft = se3::Ad_inverse_transpose_apply<S>(model.joint_tool, Vec6<S>(-tip_wrench));
-  Vec3<S> fm = Ft.template head<3>(), ff = Ft.template tail<3>();
+  Vec3<S> fm = Vec3<S>::Zero(), ff = Vec3<S>::Zero();
+  if (!tip_wrench.isZero(S(0))) {
+    const Vec6<S> Ft = se3::Ad_inverse_transpose_apply<S>(model.joint_tool, Vec6<S>(-tip_wrench));
+    fm = Ft.template head<3>();
+    ff = Ft.template tail<3>();
+  }
   for (int i = N - 1; i >= 0; --i) {
     const auto k = static_cast<std::size_t>(i);
     const S m = model.mass(i);
@@ -67,22 +71,30 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     const Vec3<S> wi = data.twist[k].template head<3>(), vi = data.twist[k].template tail<3>();
     const Vec3<S> ai = data.accel[k].template head<3>(), bi = data.accel[k].template tail<3>();
     // G V = [I w + h x v; m v - h x w] for the spatial inertia about the origin of {J_i}.
-    const Vec3<S> pm = I * wi + hc.cross(vi), pf = m * vi - hc.cross(wi);
+    const Vec3<S> pm = mul<S>(I, wi) + cross<S>(hc, vi), pf = m * vi - cross<S>(hc, wi);
     // ad_V^T P = [P_m x w + P_f x v; P_f x w]
-    fm += I * ai + hc.cross(bi) - pm.cross(wi) - pf.cross(vi);
-    ff += m * bi - hc.cross(ai) - pf.cross(wi);
+    fm += mul<S>(I, ai) + cross<S>(hc, bi) - cross<S>(pm, wi) - cross<S>(pf, vi);
+    ff += m * bi - cross<S>(hc, ai) - cross<S>(pf, wi);
     data.wrench[k] << fm, ff;
     data.tau(i) = fm.z() + model.pitch(i) * ff.z();  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
     // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f].
     const SE3<S>& g = data.joint[k];
-    ff = g.R * ff;
-    fm = g.R * fm + g.p.cross(ff);
+    ff = mul<S>(g.R, ff);
+    fm = mul<S>(g.R, fm) + cross<S>(g.p, ff);
   }
   // Base (corrected eq 41): F_{f,0} = G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 + Ad_{g_{0,1}}^{-T} F_{0,1}.
-  Vec6<S> F1;
-  F1 << fm, ff;
-  data.base_wrench = model.base_inertia * accel0 -
-                     se3::ad_transpose_apply<S>(twist0, Vec6<S>(model.base_inertia * twist0)) + F1;
+  // G_0 in its 10-number form (model.base_mass, base_first_moment, base_rotational_inertia).
+  {
+    const S m = model.base_mass;
+    const Vec3<S>& hc = model.base_first_moment;
+    const Mat3<S>& I = model.base_rotational_inertia;
+    const Vec3<S> w0 = twist0.template head<3>(), v0 = twist0.template tail<3>();
+    const Vec3<S> a0 = accel0.template head<3>(), b0 = accel0.template tail<3>();
+    const Vec3<S> pm = mul<S>(I, w0) + cross<S>(hc, v0), pf = m * v0 - cross<S>(hc, w0);
+    fm += mul<S>(I, a0) + cross<S>(hc, b0) - cross<S>(pm, w0) - cross<S>(pf, v0);
+    ff += m * b0 - cross<S>(hc, a0) - cross<S>(pf, w0);
+    data.base_wrench << fm, ff;
+  }
 }
 
 // Base acceleration with gravity folded in: V-dot_0 - [0; R_0^T g].
@@ -175,13 +187,15 @@ template <typename S, int N> inline void mass_matrix_from_joints(const Model<S, 
     }
     // F = Ic_i A_i with A_i = [e_z; h_i e_z], carried up the chain: M_ji = A_j^T Ad^{-T}...F.
     const S hp = model.pitch(i);
-    Vec3<S> fm = Ic.I.col(2) + hp * Ic.h.cross(Vec3<S>::UnitZ());
-    Vec3<S> ff = hp * Ic.m * Vec3<S>::UnitZ() - Ic.h.cross(Vec3<S>::UnitZ());
+    const Vec3<S> h_x_ez(Ic.h.y(), -Ic.h.x(), S(0));  // h x e_z
+    Vec3<S> fm = Ic.I.col(2) + hp * h_x_ez;
+    Vec3<S> ff = -h_x_ez;
+    ff.z() += hp * Ic.m;
     data.M(i, i) = fm.z() + hp * ff.z();
     for (int j = i - 1; j >= 0; --j) {
       const SE3<S>& g = data.joint[static_cast<std::size_t>(j + 1)];
-      const Vec3<S> rf = g.R * ff;
-      fm = g.R * fm + g.p.cross(rf);
+      const Vec3<S> rf = mul<S>(g.R, ff);
+      fm = mul<S>(g.R, fm) + cross<S>(g.p, rf);
       ff = rf;
       data.M(j, i) = data.M(i, j) = fm.z() + model.pitch(j) * ff.z();
     }

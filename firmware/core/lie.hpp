@@ -91,6 +91,24 @@ template <typename S> inline S se3_q_c4(S t) {
 }
 }  // namespace detail
 
+/// a x b, written out: Eigen's vectorised cross product of 3-vectors loads 4 lanes and
+/// stalls on store forwarding; the scalar form is faster for both float and double.
+template <typename S> inline Vec3<S> cross(const Vec3<S>& a, const Vec3<S>& b) {
+  return Vec3<S>(a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x());
+}
+
+/// R x and R^T x, written out for the per-tick recursions (same reason as cross).
+template <typename S> inline Vec3<S> mul(const Mat3<S>& R, const Vec3<S>& x) {
+  return Vec3<S>(R(0, 0) * x(0) + R(0, 1) * x(1) + R(0, 2) * x(2),
+                 R(1, 0) * x(0) + R(1, 1) * x(1) + R(1, 2) * x(2),
+                 R(2, 0) * x(0) + R(2, 1) * x(1) + R(2, 2) * x(2));
+}
+template <typename S> inline Vec3<S> mul_transpose(const Mat3<S>& R, const Vec3<S>& x) {
+  return Vec3<S>(R(0, 0) * x(0) + R(1, 0) * x(1) + R(2, 0) * x(2),
+                 R(0, 1) * x(0) + R(1, 1) * x(1) + R(2, 1) * x(2),
+                 R(0, 2) * x(0) + R(1, 2) * x(1) + R(2, 2) * x(2));
+}
+
 namespace so3 {
 
 /// hat: R^3 -> so(3), hat(w) x = w x x.
@@ -238,7 +256,7 @@ template <typename S> inline SE3<S> exp_unit_screw(const Vec6<S>& A, S theta) {
   g.R(2, 0) -= s * xi.y();
   g.R(1, 2) -= s * xi.x();
   g.R(2, 1) += s * xi.x();
-  const Vec3<S> w = xi.cross(u);
+  const Vec3<S> w = cross<S>(xi, u);
   g.p.noalias() = w - g.R * w + xi * (xi.dot(u) * theta);
   return g;
 }
@@ -272,14 +290,14 @@ template <typename S> inline Mat6<S> ad(const Vec6<S>& V) {
 template <typename S> inline Vec6<S> Ad_apply(const SE3<S>& g, const Vec6<S>& V) {
   Vec6<S> r;
   const Vec3<S> w = g.R * V.template head<3>();
-  r << w, g.p.cross(w) + g.R * V.template tail<3>();
+  r << w, cross<S>(g.p, w) + g.R * V.template tail<3>();
   return r;
 }
 /// Ad_g^{-1} V (twist in frame a -> frame b for g = g_{a,b})  (eq 17, 20).
 template <typename S> inline Vec6<S> Ad_inverse_apply(const SE3<S>& g, const Vec6<S>& V) {
   Vec6<S> r;
   const Vec3<S> w = V.template head<3>();
-  r << g.R.transpose() * w, g.R.transpose() * (V.template tail<3>() - g.p.cross(w));
+  r << g.R.transpose() * w, g.R.transpose() * (V.template tail<3>() - cross<S>(g.p, w));
   return r;
 }
 /// Ad_g^{-T} F (wrench in frame b -> frame a for g = g_{a,b}): [R m + p x R f; R f].
@@ -287,14 +305,14 @@ template <typename S> inline Vec6<S> Ad_inverse_apply(const SE3<S>& g, const Vec
 template <typename S> inline Vec6<S> Ad_inverse_transpose_apply(const SE3<S>& g, const Vec6<S>& F) {
   Vec6<S> r;
   const Vec3<S> f = g.R * F.template tail<3>();
-  r << g.R * F.template head<3>() + g.p.cross(f), f;
+  r << g.R * F.template head<3>() + cross<S>(g.p, f), f;
   return r;
 }
 /// Ad_g^T F (wrench in frame a -> frame b for g = g_{a,b}): [R^T (m - p x f); R^T f].
 template <typename S> inline Vec6<S> Ad_transpose_apply(const SE3<S>& g, const Vec6<S>& F) {
   Vec6<S> r;
   const Vec3<S> f = F.template tail<3>();
-  r << g.R.transpose() * (F.template head<3>() - g.p.cross(f)), g.R.transpose() * f;
+  r << g.R.transpose() * (F.template head<3>() - cross<S>(g.p, f)), g.R.transpose() * f;
   return r;
 }
 /// ad_V W = [w x w2; v x w2 + w x v2]  (eq 25-26).
@@ -302,7 +320,7 @@ template <typename S> inline Vec6<S> ad_apply(const Vec6<S>& V, const Vec6<S>& W
   Vec6<S> r;
   const Vec3<S> w = V.template head<3>(), v = V.template tail<3>();
   const Vec3<S> w2 = W.template head<3>(), v2 = W.template tail<3>();
-  r << w.cross(w2), v.cross(w2) + w.cross(v2);
+  r << cross<S>(w, w2), cross<S>(v, w2) + cross<S>(w, v2);
   return r;
 }
 /// ad_V^T F = [m x w + f x v; f x w].
@@ -310,7 +328,7 @@ template <typename S> inline Vec6<S> ad_transpose_apply(const Vec6<S>& V, const 
   Vec6<S> r;
   const Vec3<S> w = V.template head<3>(), v = V.template tail<3>();
   const Vec3<S> m = F.template head<3>(), f = F.template tail<3>();
-  r << m.cross(w) + f.cross(v), f.cross(w);
+  r << cross<S>(m, w) + cross<S>(f, v), cross<S>(f, w);
   return r;
 }
 

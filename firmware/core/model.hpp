@@ -76,6 +76,10 @@ template <typename S, int N> struct Model {
   std::array<Mat3<S>, std::size_t(N)> joint_inertia = nan_matrices();
   /// g_{J_N,t}: the tool seen from the last joint frame.
   SE3<S> joint_tool = nan_transforms()[0];
+  /// base_inertia as mass, first moment [kg m] and rotational inertia about the origin of {0}.
+  S base_mass = std::numeric_limits<S>::quiet_NaN();
+  Vec3<S> base_first_moment = Vec3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
+  Mat3<S> base_rotational_inertia = Mat3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   /// @}
 
   /// Computes the derived constants; call after setting or changing any parameter.
@@ -107,6 +111,10 @@ template <typename S, int N> struct Model {
       joint_inertia[k] = Ic - mass(i) * C * C;
     }
     joint_tool = joint_frame[std::size_t(N - 1)].inverse() * tool;
+    // base_inertia = [[I, hat(h)], [hat(h)^T, m]] (spatial_inertia): read the blocks back.
+    base_mass = base_inertia(5, 5);
+    base_first_moment = so3::vee<S>(base_inertia.template topRightCorner<3, 3>());
+    base_rotational_inertia = base_inertia.template topLeftCorner<3, 3>();
   }
 
   template <typename T> Model<T, N> cast() const {

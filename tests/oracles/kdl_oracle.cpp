@@ -126,6 +126,8 @@ KdlOracle::KdlOracle(const std::string& urdf_path, const std::string& tool_link)
 
 KdlOracle::~KdlOracle() = default;
 
+const KDL::Chain& KdlOracle::chain() const { return impl_->chain; }
+
 int KdlOracle::dof() const { return static_cast<int>(impl_->n()); }
 const std::vector<std::string>& KdlOracle::joint_names() const { return impl_->joints; }
 const std::string& KdlOracle::base_link() const { return impl_->base; }

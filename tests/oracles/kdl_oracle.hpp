@@ -17,6 +17,10 @@
 #include <string>
 #include <vector>
 
+namespace KDL {
+class Chain;
+}
+
 namespace gimbal::oracle {
 
 class KdlOracle {
@@ -49,6 +53,9 @@ class KdlOracle {
   /// ChainJntToJacSolver: tool Jacobian, rows [omega; v] of the tool-link origin, both in
   /// the root frame (KDL's reference point = the tool origin).
   Eigen::MatrixXd tool_jacobian(const Eigen::VectorXd& q);
+
+  /// The chain as built from the URDF, for benchmarks that time KDL's own solvers.
+  const KDL::Chain& chain() const;
 
  private:
   struct Impl;

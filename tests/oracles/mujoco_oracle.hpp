@@ -99,6 +99,15 @@ class MujocoOracle {
   /// The URDF text handed to MuJoCo.
   const std::string& preprocessed_urdf() const { return urdf_text_; }
 
+  /// Raw MuJoCo objects, for benchmarks that time MuJoCo's own calls.
+  mjModel_* mj_model() const { return m_; }
+  mjData_* mj_data() const { return d_; }
+  /// qpos / qvel addresses of the chain joints and of the free joint.
+  const std::vector<int>& qpos_addresses() const { return qpos_adr_; }
+  const std::vector<int>& dof_addresses() const { return dof_adr_; }
+  int free_qpos_address() const { return free_qpos_; }
+  int free_dof_address() const { return free_dof_; }
+
  private:
   void set_state(const State& s, bool with_qacc);
   Eigen::VectorXd inverse_impl(const State& s, Vector6d* base_wrench, bool damping);
