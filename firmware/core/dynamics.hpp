@@ -127,6 +127,8 @@ inline const VecN<S, N>& rnea(const Model<S, N>& model, Data<S, N>& data, const 
 }
 
 /// Gravity torque g(q) (eq 73c) for the base orientation R0; into data.gravity.
+/// Like bias_torque, it runs the RNEA recursion and so overwrites data.tau, data.base_wrench
+/// and the per-link buffers of a previous rnea call.
 template <typename S, int N>
 inline const VecN<S, N>& gravity_torque(const Model<S, N>& model, Data<S, N>& data, const In<Mat3<S>>& R0,
                                         const In<VecN<S, N>>& q) {
@@ -215,7 +217,9 @@ inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data,
 /// Forward dynamics (eq 75; eq 74 states this problem): joint accelerations for the
 /// actuator torques tau (dim N) [N m] on a moving base, friction and tip wrench included,
 /// qdd = M^{-1} (tau - friction - c - g + J^T tip_wrench), by a fixed-size Cholesky
-/// factorisation of M. Writes data.M, data.qdd; returns data.qdd.
+/// factorisation of M. Writes data.M, data.llt, data.qdd (and the rnea buffers); returns
+/// data.qdd. data.llt.info() != Eigen::Success means M was not positive definite (a broken
+/// model): qdd is then meaningless.
 template <typename S, int N>
 inline const VecN<S, N>& forward_dynamics(const Model<S, N>& model, Data<S, N>& data,
                                           const BaseMotion<S>& base, const In<VecN<S, N>>& q,

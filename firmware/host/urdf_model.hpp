@@ -38,9 +38,10 @@ struct UrdfChain {
   template <int N> Model<double, N> model() const;
 };
 
-/// Reads a URDF file. The root link is the base; the tool is tool_link, or the only leaf
-/// when tool_link is empty. Links hanging off the base-to-tool path by fixed joints are
-/// merged into their parent; anything else is an error.
+/// Reads a URDF file. The root link is the base; the tool is tool_link or, when that is
+/// empty, the leaf with the most moving joints above it (it must be unique). Links hanging
+/// off the base-to-tool path by fixed joints are merged into their parent; a branch with a
+/// moving joint off that path (including links past a tool named mid-chain) is an error.
 /// \throws ModelError naming the file, link or joint and the reason.
 UrdfChain load_urdf_file(const std::string& path, const std::string& tool_link = "");
 /// The same for URDF text in memory.

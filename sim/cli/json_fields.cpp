@@ -1,0 +1,79 @@
+#include "json_fields.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace gimbal::cli {
+
+std::string describe(const nlohmann::json& j) {
+  switch (j.type()) {
+    case nlohmann::json::value_t::null: return "null";
+    case nlohmann::json::value_t::object: return "an object";
+    case nlohmann::json::value_t::array: return std::to_string(j.size());
+    case nlohmann::json::value_t::string: return "a string";
+    case nlohmann::json::value_t::boolean: return "a boolean";
+    case nlohmann::json::value_t::number_integer:
+    case nlohmann::json::value_t::number_unsigned:
+    case nlohmann::json::value_t::number_float: {
+      std::ostringstream os;
+      os.precision(17);
+      os << "the number " << j.get<double>();
+      return os.str();
+    }
+    default: return j.type_name();
+  }
+}
+
+std::string field_path(const std::string& prefix, const char* key) {
+  return prefix.empty() ? std::string(key) : prefix + "." + key;
+}
+
+void require_object(const nlohmann::json& j, const std::string& field) {
+  if (!j.is_object()) {
+    const std::string got = j.is_array() ? "an array" : describe(j);
+    throw FieldError(field, "expected an object, got " + got);
+  }
+}
+
+void reject_unknown_keys(const nlohmann::json& obj, const std::string& prefix,
+                         std::initializer_list<const char*> known) {
+  for (const auto& item : obj.items()) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || item.key() == k;
+    if (ok) continue;
+    std::string list;
+    for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+    throw FieldError(field_path(prefix, item.key().c_str()), "unknown key (expected one of " + list + ")");
+  }
+}
+
+void read_numbers(const nlohmann::json& j, const std::string& field, double* out, std::size_t n) {
+  const std::string expected = "expected an array of " + std::to_string(n) + (n == 1 ? " number" : " numbers");
+  if (!j.is_array() || j.size() != n) throw FieldError(field, expected + ", got " + describe(j));
+  for (std::size_t k = 0; k < n; ++k) {
+    const nlohmann::json& e = j[k];
+    const std::string element = field + "[" + std::to_string(k) + "]";
+    if (!e.is_number()) throw FieldError(element, "expected a number, got " + (e.is_array() ? "an array" : describe(e)));
+    const double x = e.get<double>();
+    if (!std::isfinite(x)) throw FieldError(element, "expected a finite number, got " + e.dump());
+    out[k] = x;
+  }
+}
+
+std::string parse_error_text(const nlohmann::json::exception& e) {
+  std::string s = e.what();
+  // "[json.exception.parse_error.101] parse error at line 1, column 5: syntax error ..."
+  const auto bracket = s.find("] ");
+  if (bracket != std::string::npos) s.erase(0, bracket + 2);
+  const std::string at = "parse error at line 1, ";
+  if (s.compare(0, at.size(), at) == 0) s.erase(0, at.size());
+  return s;
+}
+
+bool blank(const std::string& line) {
+  for (const char c : line)
+    if (c != ' ' && c != '\t' && c != '\r' && c != '\n' && c != '\f' && c != '\v') return false;
+  return true;
+}
+
+}  // namespace gimbal::cli
