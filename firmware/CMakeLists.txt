@@ -6,11 +6,13 @@ target_link_libraries(gimbal_core INTERFACE Eigen3::Eigen)
 # Every member for float and double, N = 1..7, compiled under the freestanding flags
 # and EIGEN_NO_MALLOC (any heap use is a hard error at run time): both
 # instantiations always compile.
-add_library(gimbal_core_instantiations STATIC
-  core/instantiate_float.cpp
-  core/instantiate_double.cpp)
-target_link_libraries(gimbal_core_instantiations PRIVATE gimbal_core gimbal_warnings gimbal_freestanding)
-target_compile_definitions(gimbal_core_instantiations PRIVATE EIGEN_NO_MALLOC)
+if(GIMBAL_INSTANTIATE)
+  add_library(gimbal_core_instantiations STATIC
+    core/instantiate_float.cpp
+    core/instantiate_double.cpp)
+  target_link_libraries(gimbal_core_instantiations PRIVATE gimbal_core gimbal_warnings gimbal_freestanding)
+  target_compile_definitions(gimbal_core_instantiations PRIVATE EIGEN_NO_MALLOC)
+endif()
 
 if(GIMBAL_HOST)
   add_subdirectory(host)

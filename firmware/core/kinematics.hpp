@@ -2,6 +2,7 @@
 #pragma once
 
 #include "data.hpp"
+#include "sincos.hpp"
 
 namespace gimbal {
 
@@ -12,7 +13,8 @@ inline void joint_transforms(const Model<S, N>& model, Data<S, N>& data, const I
   for (int i = 0; i < N; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const SE3<S>& X = model.joint_home[k];
-    const S s = std::sin(q(i)), c = std::cos(q(i));
+    S s, c;
+    sincos<S>(q(i), s, c);
     SE3<S>& g = data.joint[k];
     g.R.col(0) = c * X.R.col(0) + s * X.R.col(1);
     g.R.col(1) = c * X.R.col(1) - s * X.R.col(0);

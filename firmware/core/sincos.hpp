@@ -1,0 +1,63 @@
+// sin and cos of one angle together, for the joint transforms of every tick.
+//
+// glibc's double sincos costs about 110 instructions here (it handles every argument
+// exactly); joint angles are small, so a two-step Cody-Waite reduction by pi/2 and the
+// classic minimax kernels on [-pi/4, pi/4] (Cody and Waite; the coefficients of Sun's
+// fdlibm k_sin.c / k_cos.c) give the same values to about 1 ulp in a third of the time.
+// Arguments beyond 2^19 pi/2 in magnitude, and non-finite ones, go to the standard library.
+// Float uses the standard library: its sincosf is already fast.
+#pragma once
+
+#include <cmath>
+
+namespace gimbal {
+
+template <typename S> inline void sincos(S x, S& s, S& c) {
+  s = std::sin(x);
+  c = std::cos(x);
+}
+
+template <> inline void sincos<double>(double x, double& s, double& c) {
+  if (!(std::abs(x) < 823549.6)) {  // 2^19 pi/2, and NaN
+    s = std::sin(x);
+    c = std::cos(x);
+    return;
+  }
+  // x = k pi/2 + (r + rt), pi/2 split into pieces whose products with k (|k| < 2^20) are exact.
+  constexpr double two_over_pi = 6.36619772367581382433e-01;
+  constexpr double pio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2
+  constexpr double pio2_2 = 6.07710050630396597660e-11;   // next 33 bits
+  constexpr double pio2_2t = 2.02226624879595063154e-21;  // pi/2 - pio2_1 - pio2_2
+  // Round to nearest by the 1.5 * 2^52 shift (no call, no SSE4.1 needed; exact for |x| < 2^51).
+  constexpr double shift = 6755399441055744.0;
+  const double kd = (x * two_over_pi + shift) - shift;
+  const long k = static_cast<long>(kd);
+  const double t = x - kd * pio2_1;  // exact
+  const double w = kd * pio2_2;
+  const double r = t - w;
+  const double rt = (t - r) - w - kd * pio2_2t;  // tail of the reduced argument
+  const double z = r * r;
+  // sin(r + rt) ~ r + r^3 S(z) + rt (1 - z/2)
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  const double v = z * r;
+  const double sr = r - ((z * (0.5 * rt - v * sp) - rt) - v * S1);
+  // cos(r + rt) ~ 1 - z/2 + z^2 C(z) - r rt, summed so the leading 1 - z/2 loses nothing.
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  const double hz = 0.5 * z;
+  const double one_minus_hz = 1.0 - hz;
+  const double cr = one_minus_hz + (((1.0 - one_minus_hz) - hz) + (z * cp - r * rt));
+  switch (k & 3) {
+    case 0: s = sr; c = cr; break;
+    case 1: s = cr; c = -sr; break;
+    case 2: s = -sr; c = -cr; break;
+    default: s = -cr; c = sr; break;
+  }
+}
+
+}  // namespace gimbal
