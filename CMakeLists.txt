@@ -34,6 +34,7 @@ target_compile_options(gimbal_freestanding INTERFACE
 if(GIMBAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+  add_compile_definitions(GIMBAL_SANITIZED_BUILD=1)
 endif()
 
 add_subdirectory(firmware)

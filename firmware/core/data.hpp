@@ -23,7 +23,8 @@ template <typename S, int N> struct Data {
 
   /// Link body twists V_{b_i}, accelerations V-dot_{b_i} (gravity folded in) and
   /// wrenches F_{i-1,i} that link i-1 applies to link i (eq 20, 28, 37), all expressed in
-  /// the joint frame {J_i}; Ad_{T_i}^{-1} (T_i = model.joint_frame) maps them to {i}.
+  /// the joint frame {J_i}. With T_i = model.joint_frame = g_{i,J_i}, Ad_{T_i} maps the twists
+  /// and accelerations to {i} and Ad_{T_i}^{-T} the wrenches (tests/core check both).
   std::array<Vec6<S>, std::size_t(N)> twist{};
   std::array<Vec6<S>, std::size_t(N)> accel{};
   std::array<Vec6<S>, std::size_t(N)> wrench{};

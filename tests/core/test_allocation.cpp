@@ -211,8 +211,14 @@ TEST(AllocationHooks, SeeMalloc) {
 }
 
 template <typename C> class NoAllocation : public ::testing::Test {};
+#ifdef GIMBAL_SANITIZED_BUILD
+// Under ASan+UBSan the memory checks need the code paths, not every size: the release
+// build runs the full list (compiling each (scalar, N) pair costs minutes there).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 7>>;
+#else
 using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 7>,
                                Case<double, 7>>;
+#endif
 TYPED_TEST_SUITE(NoAllocation, Cases, gimbal::test::CaseNames);
 
 constexpr int kTicks = 2000;

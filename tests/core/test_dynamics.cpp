@@ -54,8 +54,14 @@ template <typename S> BaseMotion<S> resting(const SE3<S>& pose) {
 }
 
 template <typename C> class Dynamics : public ::testing::Test {};
+#ifdef GIMBAL_SANITIZED_BUILD
+// Under ASan+UBSan the memory checks need the code paths, not every size: the release
+// build runs the full list (compiling each (scalar, N) pair costs minutes there).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 7>>;
+#else
 using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 2>, Case<double, 2>, Case<float, 3>,
                                Case<double, 3>, Case<float, 6>, Case<double, 6>, Case<float, 7>, Case<double, 7>>;
+#endif
 TYPED_TEST_SUITE(Dynamics, Cases, gimbal::test::CaseNames);
 
 // eq 73a: M is symmetric positive definite and 1/2 qd^T M qd is the links' kinetic energy
