@@ -35,6 +35,9 @@ if(GIMBAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
   add_compile_definitions(GIMBAL_SANITIZED_BUILD=1)
+  # GCC's -Wmaybe-uninitialized is unreliable with sanitizer instrumentation (false positives
+  # inside Eigen's assignment loops at -O1); the release build keeps it.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 
 add_subdirectory(firmware)

@@ -193,8 +193,10 @@ template <typename S> struct SE3 {
   static SE3 Identity() { return SE3(); }
   SE3 operator*(const SE3& o) const { return SE3{R * o.R, R * o.p + p}; }
   SE3 inverse() const {
-    const Mat3<S> Rt = R.transpose();
-    return SE3{Rt, -(Rt * p)};
+    SE3 g;
+    g.R = R.transpose();
+    g.p = -(g.R * p);
+    return g;
   }
   Vec3<S> act(const Vec3<S>& x) const { return R * x + p; }
   template <typename T> SE3<T> cast() const {
