@@ -12,6 +12,8 @@ if(GIMBAL_INSTANTIATE)
     core/instantiate_double.cpp)
   target_link_libraries(gimbal_core_instantiations PRIVATE gimbal_core gimbal_warnings gimbal_freestanding)
   target_compile_definitions(gimbal_core_instantiations PRIVATE EIGEN_NO_MALLOC)
+  # A compile check (nothing links it): -O0 keeps CI fast; the warnings still apply.
+  target_compile_options(gimbal_core_instantiations PRIVATE -O0)
 endif()
 
 if(GIMBAL_HOST)
