@@ -19,82 +19,161 @@ inline VecN<S, N> friction_torque(const Model<S, N>& model, const In<VecN<S, N>>
 
 namespace detail {
 
+// Plain scalar 3-vector for the per-tick recursion: Eigen's 3-vectors of doubles become
+// 2-lane SSE2 packets plus a scalar lane, and the shuffles cost more than they save
+// (docs/performance.md); three named scalars let the compiler keep everything in registers.
+// Own namespace: its cross() and operators are found by argument-dependent lookup only.
+namespace xyz3 {
+template <typename S> struct Xyz {
+  S x, y, z;
+};
+template <typename S> inline Xyz<S> xyz(const Vec3<S>& a) { return {a(0), a(1), a(2)}; }
+template <typename S> inline Xyz<S> xyz(const Vec6<S>& a, int o) { return {a(o), a(o + 1), a(o + 2)}; }
+template <typename S> inline Xyz<S> operator+(const Xyz<S>& a, const Xyz<S>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <typename S> inline Xyz<S> operator-(const Xyz<S>& a, const Xyz<S>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <typename S> inline Xyz<S> operator*(S s, const Xyz<S>& a) { return {s * a.x, s * a.y, s * a.z}; }
+template <typename S> inline Xyz<S> cross(const Xyz<S>& a, const Xyz<S>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+// A 3 x 3 matrix by its columns.
+template <typename S> struct Cols {
+  Xyz<S> c0, c1, c2;
+};
+template <typename S> inline Cols<S> cols(const Mat3<S>& A) {
+  return {{A(0, 0), A(1, 0), A(2, 0)}, {A(0, 1), A(1, 1), A(2, 1)}, {A(0, 2), A(1, 2), A(2, 2)}};
+}
+template <typename S> inline S dot(const Xyz<S>& a, const Xyz<S>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+// A x and A^T x.
+template <typename S> inline Xyz<S> operator*(const Cols<S>& A, const Xyz<S>& x) {
+  return {A.c0.x * x.x + A.c1.x * x.y + A.c2.x * x.z, A.c0.y * x.x + A.c1.y * x.y + A.c2.y * x.z,
+          A.c0.z * x.x + A.c1.z * x.y + A.c2.z * x.z};
+}
+template <typename S> inline Xyz<S> mul_transpose(const Cols<S>& A, const Xyz<S>& x) {
+  return {dot(A.c0, x), dot(A.c1, x), dot(A.c2, x)};
+}
+template <typename S> inline void store(Vec6<S>& out, const Xyz<S>& a, const Xyz<S>& b) {
+  out(0) = a.x;
+  out(1) = a.y;
+  out(2) = a.z;
+  out(3) = b.x;
+  out(4) = b.y;
+  out(5) = b.z;
+}
+template <typename S> inline void store(Mat3<S>& out, const Cols<S>& A) {
+  out(0, 0) = A.c0.x, out(1, 0) = A.c0.y, out(2, 0) = A.c0.z;
+  out(0, 1) = A.c1.x, out(1, 1) = A.c1.y, out(2, 1) = A.c1.z;
+  out(0, 2) = A.c2.x, out(1, 2) = A.c2.y, out(2, 2) = A.c2.z;
+}
+}  // namespace xyz3
+using xyz3::Xyz;
+using xyz3::Cols;
+using xyz3::xyz;
+using xyz3::cols;
+using xyz3::store;
+
+// Newton-Euler of one body in body coordinates about a body-fixed origin o, for twist
+// [w; v] and acceleration [wd; b] (gravity folded in): with the classical acceleration of
+// o, a_o = b + w x v, and the body's mass m, first moment hc = m c and rotational inertia I
+// about o, F = G V-dot - ad_V^T G V is
+//   force  f = m a_o + wd x hc + w x (w x hc),
+//   moment n = I wd + w x (I w) + hc x a_o.
+template <typename S> struct BodyWrench {
+  Xyz<S> n, f;  // [moment; force]
+};
+template <typename S>
+inline BodyWrench<S> newton_euler(S m, const Xyz<S>& hc, const Cols<S>& I, const Xyz<S>& w, const Xyz<S>& v,
+                                  const Xyz<S>& wd, const Xyz<S>& b) {
+  const Xyz<S> ao = b + cross(w, v);
+  return {I * wd + cross(w, I * w) + cross(hc, ao), m * ao + cross(wd, hc) + cross(w, cross(w, hc))};
+}
+
 // One recursive Newton-Euler pass (eq 20, 28, corrected 37 and 41) in the joint frames
-// {J_i}, where A_i = [e_z; h_i e_z]: fills data.joint, data.twist, data.accel, data.wrench,
-// data.tau (no friction) and data.base_wrench. accel0 carries gravity as a fictitious
-// upward acceleration of the base. Twists and wrenches are handled as (angular, linear)
-// 3-vector pairs to keep the per-tick path free of 6-vector shuffles.
+// {J_i}, where A_i = [e_z; h_i e_z]: fills data.joint (eq 18, as joint_transforms does),
+// data.twist, data.accel, data.wrench, data.tau (no friction) and data.base_wrench. accel0
+// carries gravity as a fictitious upward acceleration of the base.
 template <typename S, int N>
 inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<S>>& twist0,
                       const In<Vec6<S>>& accel0, const In<VecN<S, N>>& q, const In<VecN<S, N>>& qd,
                       const In<VecN<S, N>>& qdd, const In<Vec6<S>>& tip_wrench) {
-  joint_transforms<S, N>(model, data, q);
+  const Xyz<S> w0 = xyz<S>(twist0, 0), v0 = xyz<S>(twist0, 3);
+  const Xyz<S> a0 = xyz<S>(accel0, 0), b0 = xyz<S>(accel0, 3);
+  // The base's own term of eq 41 first, G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 (G_0 in its 10-number
+  // form: model.base_mass, base_first_moment, base_rotational_inertia), so that the base
+  // motion need not stay live through the recursion.
+  const BodyWrench<S> F0 = newton_euler<S>(model.base_mass, xyz<S>(model.base_first_moment),
+                                            cols<S>(model.base_rotational_inertia), w0, v0, a0, b0);
+  // Per-link values stay in locals (no aliasing with the Data stores).
+  std::array<BodyWrench<S>, std::size_t(N)> Fb{};
+  Xyz<S> w = w0, v = v0, a = a0, b = b0;
+  // All sines and cosines first: a library call (float) in the middle of the recursion
+  // would make the compiler spill every live value around it.
+  std::array<S, std::size_t(N)> sq{}, cq{};
+  for (int i = 0; i < N; ++i) sincos<S>(q(i), sq[std::size_t(i)], cq[std::size_t(i)]);
   // Forward: V_i = Ad^{-1} V_{i-1} + A_i qd_i (eq 20);
-  // V-dot_i = Ad^{-1} V-dot_{i-1} + ad_{V_i} A_i qd_i + A_i qdd_i (eq 28).
-  Vec3<S> w = twist0.template head<3>(), v = twist0.template tail<3>();
-  Vec3<S> a = accel0.template head<3>(), b = accel0.template tail<3>();
+  // V-dot_i = Ad^{-1} V-dot_{i-1} + ad_{V_i} A_i qd_i + A_i qdd_i (eq 28), with
+  // Ad^{-1} [w; v] = [R^T w; R^T (v - p x w)] for g_{J_{i-1},J_i}(q) = (R, p).
+#pragma GCC unroll 8
   for (int i = 0; i < N; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const SE3<S>& g = data.joint[k];
-    const S h = model.pitch(i), qdi = qd(i);
-    const Vec3<S> vn = mul_transpose<S>(g.R, v - cross<S>(g.p, w));
-    const Vec3<S> bn = mul_transpose<S>(g.R, b - cross<S>(g.p, a));
-    w = mul_transpose<S>(g.R, w);
-    a = mul_transpose<S>(g.R, a);
-    v = vn;
-    b = bn;
-    w.z() += qdi;
-    v.z() += h * qdi;
+    const S h = model.pitch(i), qi = q(i), qdi = qd(i), qddi = qdd(i);
+    // g_{J_{i-1},J_i}(q) = X_i exp([e_z; h e_z] q) (eq 18): R = X.R Rz(q), p = X.p + h q X.R e_z.
+    const SE3<S>& X = model.joint_home[k];
+    const Cols<S> XR = cols<S>(X.R);
+    const S s = sq[k], c = cq[k];
+    const Cols<S> Rk{c * XR.c0 + s * XR.c1, c * XR.c1 - s * XR.c0, XR.c2};
+    const Xyz<S> pk = xyz<S>(X.p) + (h * qi) * XR.c2;
+    SE3<S>& g = data.joint[k];
+    store<S>(g.R, Rk);
+    g.p = Vec3<S>(pk.x, pk.y, pk.z);
+    Xyz<S> wi = mul_transpose(Rk, w), vi = mul_transpose(Rk, v - cross(pk, w));
+    Xyz<S> ai = mul_transpose(Rk, a), bi = mul_transpose(Rk, b - cross(pk, a));
+    wi.z += qdi;
+    vi.z += h * qdi;
     // ad_{V_i} A_i = [w x e_z; v x e_z + h w x e_z], with x x e_z = (x_y, -x_x, 0).
-    a.x() += w.y() * qdi;
-    a.y() -= w.x() * qdi;
-    a.z() += qdd(i);
-    b.x() += (v.y() + h * w.y()) * qdi;
-    b.y() -= (v.x() + h * w.x()) * qdi;
-    b.z() += h * qdd(i);
-    data.twist[k] << w, v;
-    data.accel[k] << a, b;
+    ai.x += wi.y * qdi;
+    ai.y -= wi.x * qdi;
+    ai.z += qddi;
+    bi.x += (vi.y + h * wi.y) * qdi;
+    bi.y -= (vi.x + h * wi.x) * qdi;
+    bi.z += h * qddi;
+    w = wi;
+    v = vi;
+    a = ai;
+    b = bi;
+    store<S>(data.twist[k], wi, vi);
+    store<S>(data.accel[k], ai, bi);
+    // The link's own G_i V-dot_i - ad_{V_i}^T G_i V_i, now: the backward pass only sums and carries.
+    Fb[k] = newton_euler<S>(model.mass(i), xyz<S>(Vec3<S>(model.joint_first_moment.col(i))),
+                            cols<S>(model.joint_inertia[k]), wi, vi, ai, bi);
   }
-  // Backward (corrected eq 37): F_i = G_i V-dot_i - ad_{V_i}^T G_i V_i + Ad_{g_{i,i+1}}^{-T} F_{i+1};
-  // the tool passes on -F_tip, the wrench link N applies to the environment (eq 59).
-  Vec3<S> fm = Vec3<S>::Zero(), ff = Vec3<S>::Zero();
+  // Backward (corrected eq 37): F_i = G_i V-dot_i - ad_{V_i}^T G_i V_i + Ad_{g_{i,i+1}}^{-T} F_{i+1},
+  // G_i V-dot_i - ad_{V_i}^T G_i V_i by newton_euler; the tool passes on -F_tip, the wrench
+  // link N applies to the environment (eq 59).
+  Xyz<S> fm{S(0), S(0), S(0)}, ff{S(0), S(0), S(0)};
   if (!tip_wrench.isZero(S(0))) {
     const Vec6<S> Ft = se3::Ad_inverse_transpose_apply<S>(model.joint_tool, Vec6<S>(-tip_wrench));
-    fm = Ft.template head<3>();
-    ff = Ft.template tail<3>();
+    fm = xyz<S>(Ft, 0);
+    ff = xyz<S>(Ft, 3);
   }
+#pragma GCC unroll 8
   for (int i = N - 1; i >= 0; --i) {
     const auto k = static_cast<std::size_t>(i);
-    const S m = model.mass(i);
-    const Vec3<S> hc = model.joint_first_moment.col(i);
-    const Mat3<S>& I = model.joint_inertia[k];
-    const Vec3<S> wi = data.twist[k].template head<3>(), vi = data.twist[k].template tail<3>();
-    const Vec3<S> ai = data.accel[k].template head<3>(), bi = data.accel[k].template tail<3>();
-    // G V = [I w + h x v; m v - h x w] for the spatial inertia about the origin of {J_i}.
-    const Vec3<S> pm = mul<S>(I, wi) + cross<S>(hc, vi), pf = m * vi - cross<S>(hc, wi);
-    // ad_V^T P = [P_m x w + P_f x v; P_f x w]
-    fm += mul<S>(I, ai) + cross<S>(hc, bi) - cross<S>(pm, wi) - cross<S>(pf, vi);
-    ff += m * bi - cross<S>(hc, ai) - cross<S>(pf, wi);
-    data.wrench[k] << fm, ff;
-    data.tau(i) = fm.z() + model.pitch(i) * ff.z();  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
-    // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f].
+    fm = fm + Fb[k].n;
+    ff = ff + Fb[k].f;
+    store<S>(data.wrench[k], fm, ff);
+    data.tau(i) = fm.z + model.pitch(i) * ff.z;  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
+    // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f], g = (R, p) as just stored.
     const SE3<S>& g = data.joint[k];
-    ff = mul<S>(g.R, ff);
-    fm = mul<S>(g.R, fm) + cross<S>(g.p, ff);
+    const Cols<S> Rk = cols<S>(g.R);
+    ff = Rk * ff;
+    fm = Rk * fm + cross(xyz<S>(g.p), ff);
   }
   // Base (corrected eq 41): F_{f,0} = G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 + Ad_{g_{0,1}}^{-T} F_{0,1}.
-  // G_0 in its 10-number form (model.base_mass, base_first_moment, base_rotational_inertia).
-  {
-    const S m = model.base_mass;
-    const Vec3<S>& hc = model.base_first_moment;
-    const Mat3<S>& I = model.base_rotational_inertia;
-    const Vec3<S> w0 = twist0.template head<3>(), v0 = twist0.template tail<3>();
-    const Vec3<S> a0 = accel0.template head<3>(), b0 = accel0.template tail<3>();
-    const Vec3<S> pm = mul<S>(I, w0) + cross<S>(hc, v0), pf = m * v0 - cross<S>(hc, w0);
-    fm += mul<S>(I, a0) + cross<S>(hc, b0) - cross<S>(pm, w0) - cross<S>(pf, v0);
-    ff += m * b0 - cross<S>(hc, a0) - cross<S>(pf, w0);
-    data.base_wrench << fm, ff;
-  }
+  store<S>(data.base_wrench, fm + F0.n, ff + F0.f);
 }
 
 // Base acceleration with gravity folded in: V-dot_0 - [0; R_0^T g].

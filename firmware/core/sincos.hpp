@@ -17,7 +17,35 @@ template <typename S> inline void sincos(S x, S& s, S& c) {
   c = std::cos(x);
 }
 
+namespace detail {
+// The fdlibm kernels: sin and cos of r + rt for |r| <= pi/4, rt the tail of a reduced argument.
+inline void sincos_kernel(double r, double rt, double& sr, double& cr) {
+  const double z = r * r;
+  // sin(r + rt) ~ r + r^3 S(z) + rt (1 - z/2)
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  const double v = z * r;
+  sr = r - ((z * (0.5 * rt - v * sp) - rt) - v * S1);
+  // cos(r + rt) ~ 1 - z/2 + z^2 C(z) - r rt, summed so the leading 1 - z/2 loses nothing.
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  const double hz = 0.5 * z;
+  const double one_minus_hz = 1.0 - hz;
+  cr = one_minus_hz + (((1.0 - one_minus_hz) - hz) + (z * cp - r * rt));
+}
+}  // namespace detail
+
 template <> inline void sincos<double>(double x, double& s, double& c) {
+  // |x| < 0.785 (below pi/4, so k = 0 below): no reduction, r = x and rt = 0 exactly, the same
+  // values as the reduced path gives there, without its arithmetic and quadrant switch.
+  if (std::abs(x) < 0.785) {
+    detail::sincos_kernel(x, 0.0, s, c);
+    return;
+  }
   if (!(std::abs(x) < 823549.6)) {  // 2^19 pi/2, and NaN
     s = std::sin(x);
     c = std::cos(x);
@@ -36,22 +64,8 @@ template <> inline void sincos<double>(double x, double& s, double& c) {
   const double w = kd * pio2_2;
   const double r = t - w;
   const double rt = (t - r) - w - kd * pio2_2t;  // tail of the reduced argument
-  const double z = r * r;
-  // sin(r + rt) ~ r + r^3 S(z) + rt (1 - z/2)
-  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
-                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
-                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
-  const double sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-  const double v = z * r;
-  const double sr = r - ((z * (0.5 * rt - v * sp) - rt) - v * S1);
-  // cos(r + rt) ~ 1 - z/2 + z^2 C(z) - r rt, summed so the leading 1 - z/2 loses nothing.
-  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
-  const double cp = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-  const double hz = 0.5 * z;
-  const double one_minus_hz = 1.0 - hz;
-  const double cr = one_minus_hz + (((1.0 - one_minus_hz) - hz) + (z * cp - r * rt));
+  double sr, cr;
+  detail::sincos_kernel(r, rt, sr, cr);
   switch (k & 3) {
     case 0: s = sr; c = cr; break;
     case 1: s = cr; c = -sr; break;
