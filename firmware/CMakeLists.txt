@@ -19,3 +19,15 @@ endif()
 if(GIMBAL_HOST)
   add_subdirectory(host)
 endif()
+
+# firmware/control: the control loop (freestanding, header-only): estimator, setpoints and
+# modes, pose and rate laws, supervisor, the tick and its HAL runner.
+add_library(gimbal_control INTERFACE)
+target_include_directories(gimbal_control INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gimbal_control INTERFACE gimbal_core gimbal_hal)
+if(GIMBAL_INSTANTIATE)
+  add_library(gimbal_control_instantiations STATIC control/instantiate.cpp)
+  target_link_libraries(gimbal_control_instantiations PRIVATE gimbal_control gimbal_warnings gimbal_freestanding)
+  target_compile_definitions(gimbal_control_instantiations PRIVATE EIGEN_NO_MALLOC)
+  target_compile_options(gimbal_control_instantiations PRIVATE -O0)
+endif()

@@ -1,6 +1,7 @@
 // `gimbal`: the host command-line tool. Each subcommand lives in its own file
 // (dynamics_command.cpp, ...) and registers itself here.
 #include "dynamics_command.hpp"
+#include "sim_command.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
 
   gimbal::cli::CommandRun run;
   gimbal::cli::add_dynamics_command(app, run);
+  gimbal::cli::add_sim_command(app, run);
 
   CLI11_PARSE(app, argc, argv);
   try {

@@ -1,0 +1,161 @@
+// Configuration of the control loop: rates, gains derived from bandwidths, limits,
+// estimator and supervisor settings. Plain data with sane defaults for a 3-axis camera
+// gimbal at 1 kHz; validate() names the first bad field.
+#pragma once
+
+#include "core/model.hpp"
+
+#include <cstdint>
+
+namespace gimbal::control {
+
+/// Which form of the pose law (seed 3.1): eq 86 (error in the spatial frame) or eq 97
+/// (error in the tool frame). Both give the same command at zero error.
+enum class PoseLaw : std::uint8_t { spatial = 0, tool = 1 };
+
+/// What the rate loop computes (seed 3.2).
+enum class RateLaw : std::uint8_t {
+  computed_torque = 0,  ///< eq 107-112: tau = h~ + M~ (Kp e_w + Ki int e_w) with the full model
+  pid_only = 1,         ///< per-axis PI on the joint-mapped rate error, constant axis inertias, no feed-forward
+};
+
+/// What the supervisor does on a fault.
+enum class FaultAction : std::uint8_t {
+  torque_off = 0,  ///< disable the drives
+  hold = 1,        ///< hold the joint angles of the fault instant with a joint-space PD (needs valid encoders)
+};
+
+/// User-facing tuning in bandwidths (docs/tuning.md).
+template <typename S> struct Tuning {
+  S rate_natural_frequency_hz = S(30);  ///< rate loop: omega_n of s^2 + Kp s + Ki
+  S rate_damping = S(0.8);              ///< rate loop: zeta
+  S pose_bandwidth_hz = S(6);           ///< pose loop: first-order bandwidth of e_R
+};
+
+/// The gains derived from Tuning (gains_from_bandwidth).
+template <typename S> struct Gains {
+  S kp = S(0);  ///< rate proportional gain [1/s]
+  S ki = S(0);  ///< rate integral gain [1/s^2]
+  S k = S(0);   ///< pose gain [1/s]
+};
+
+/// Kp = 2 zeta omega_n, Ki = omega_n^2 (exact-model rate loop: e-ddot + Kp e-dot + Ki e = 0),
+/// K = 2 pi f_pose (eq 86/97 close e_R-dot = -K e_R).
+template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
+  const S two_pi = S(6.283185307179586);
+  const S wn = two_pi * t.rate_natural_frequency_hz;
+  return Gains<S>{S(2) * t.rate_damping * wn, wn * wn, two_pi * t.pose_bandwidth_hz};
+}
+
+template <typename S> struct EstimatorConfig {
+  S crossover_hz = S(0.1);         ///< complementary-filter crossover (accelerometer vs gyro)
+  S bias_crossover_hz = S(0.02);   ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
+  S accel_gate = S(0.05);          ///< use the accelerometer only when | |a| - g | / g below this
+  S rate_gate = S(1.0);            ///< ... and the tool rate below this [rad/s]
+  S calibration_s = S(2.0);        ///< start-up levelling and gyro calibration at rest [s]
+  S rest_rate = S(0.02);           ///< max |gyro - mean| during calibration for "at rest" [rad/s]
+  S base_accel_filter_hz = S(30);  ///< low-pass of the base linear acceleration estimate
+  S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
+  S gravity = S(9.81);             ///< |g| [m/s^2]
+  S max_dt = S(0.02);              ///< longer gaps between IMU samples are not integrated [s]
+};
+
+template <typename S> struct SetpointConfig {
+  S max_rate = S(3.0);             ///< slew-rate limit of the reference [rad/s]
+  S max_acceleration = S(30.0);    ///< acceleration limit of the reference [rad/s^2]
+  S follow_deadband = S(0.035);    ///< follow: yaw/pitch deadband [rad] (2 deg)
+  S follow_time_constant = S(0.5); ///< follow: time constant outside the deadband [s]
+  S fpv_time_constant = S(0.15);   ///< FPV: time constant [s]
+  S command_rate_limit = S(3.0);   ///< rate commands are clamped to this [rad/s]
+  S recenter_tolerance = S(0.005); ///< recenter is done when within this angle [rad]
+};
+
+template <typename S> struct SupervisorConfig {
+  std::int64_t imu_timeout_ns = 5'000'000;    ///< no IMU sample for this long -> fault
+  std::int64_t joint_timeout_ns = 5'000'000;  ///< no drive reply for this long -> fault
+  S limit_margin = S(0.0175);                 ///< beyond the model's joint limits by this -> fault [rad]
+  S max_temperature = S(90);                  ///< drive temperature [deg C]
+  S runaway_error = S(0.35);                  ///< pointing error (estimated) above this ... [rad]
+  std::int64_t runaway_time_ns = 300'000'000; ///< ... for this long -> fault
+  S runaway_velocity_factor = S(1.5);         ///< joint rate above factor x velocity limit -> fault
+  std::int64_t recovery_ns = 500'000'000;     ///< the cause must be gone this long before re-arming
+  bool auto_recover = false;                  ///< re-arm by itself (else clear_fault() is needed)
+  FaultAction action = FaultAction::torque_off;
+  S hold_stiffness = S(20);                   ///< hold: joint PD bandwidth-like gains [1/s^2 scaled by M_ii]
+  S hold_damping = S(1.0);
+};
+
+template <typename S, int N> struct ControllerConfig {
+  S rate_hz = S(1000);  ///< control rate; tick() assumes it for integration
+  Tuning<S> tuning{};
+  PoseLaw pose_law = PoseLaw::tool;
+  RateLaw rate_law = RateLaw::computed_torque;
+  /// Torque limit per joint [N m]; the smaller of this and the model's effort limit applies.
+  VecN<S, N> torque_limit = VecN<S, N>::Constant(S(1.5));
+  S max_pose_rate = S(6.0);          ///< |K e_R| is clamped to this [rad/s]
+  S max_integral_accel = S(200.0);   ///< |Ki int e_w| clamp [rad/s^2]
+  S jacobian_damping = S(0.05);      ///< damped inverse: lambda_max in J^T (J J^T + lambda^2 I)^-1
+  S jacobian_threshold = S(0.15);    ///< ... applied when sqrt(det(J J^T)) falls below this
+  S null_space_damping = S(5.0);     ///< N > 3: joint-rate damping in the null space of J_omega [1/s]
+  bool angular_accel_feedforward = true;  ///< use the reference's omega-dot (the seed assumes it zero)
+  /// The autopilot's vehicle state is ignored once older than this (it stopped sending).
+  std::int64_t vehicle_timeout_ns = 500'000'000;
+  EstimatorConfig<S> estimator{};
+  SetpointConfig<S> setpoint{};
+  SupervisorConfig<S> supervisor{};
+};
+
+/// Returns nullptr when the configuration is usable, else the name of the first bad field
+/// and why ("tuning.rate_natural_frequency_hz: must be below rate_hz / 10").
+template <typename S, int N> inline const char* validate(const ControllerConfig<S, N>& c) {
+  auto bad = [](S x) { return !(x == x) || x > S(1e30) || x < S(-1e30); };
+  if (bad(c.rate_hz) || c.rate_hz <= S(0)) return "rate_hz: must be positive";
+  const Tuning<S>& t = c.tuning;
+  if (bad(t.rate_natural_frequency_hz) || t.rate_natural_frequency_hz <= S(0))
+    return "tuning.rate_natural_frequency_hz: must be positive";
+  if (t.rate_natural_frequency_hz > c.rate_hz / S(10))
+    return "tuning.rate_natural_frequency_hz: must be at most rate_hz / 10 (discrete-time stability)";
+  if (bad(t.rate_damping) || t.rate_damping <= S(0) || t.rate_damping > S(5))
+    return "tuning.rate_damping: must be in (0, 5]";
+  if (bad(t.pose_bandwidth_hz) || t.pose_bandwidth_hz <= S(0))
+    return "tuning.pose_bandwidth_hz: must be positive";
+  if (t.pose_bandwidth_hz > t.rate_natural_frequency_hz / S(2))
+    return "tuning.pose_bandwidth_hz: must be at most half the rate natural frequency (cascade separation)";
+  for (int i = 0; i < N; ++i)
+    if (bad(c.torque_limit(i)) || c.torque_limit(i) <= S(0)) return "torque_limit: every entry must be positive";
+  if (bad(c.max_pose_rate) || c.max_pose_rate <= S(0)) return "max_pose_rate: must be positive";
+  if (bad(c.max_integral_accel) || c.max_integral_accel <= S(0)) return "max_integral_accel: must be positive";
+  if (bad(c.jacobian_damping) || c.jacobian_damping < S(0)) return "jacobian_damping: must be >= 0";
+  if (bad(c.jacobian_threshold) || c.jacobian_threshold < S(0)) return "jacobian_threshold: must be >= 0";
+  const EstimatorConfig<S>& e = c.estimator;
+  if (bad(e.crossover_hz) || e.crossover_hz <= S(0) || e.crossover_hz > c.rate_hz / S(20))
+    return "estimator.crossover_hz: must be positive and at most rate_hz / 20";
+  if (bad(e.bias_crossover_hz) || e.bias_crossover_hz < S(0) || e.bias_crossover_hz > e.crossover_hz)
+    return "estimator.bias_crossover_hz: must be in [0, crossover_hz]";
+  if (bad(e.accel_gate) || e.accel_gate <= S(0)) return "estimator.accel_gate: must be positive";
+  if (bad(e.rate_gate) || e.rate_gate <= S(0)) return "estimator.rate_gate: must be positive";
+  if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
+  if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";
+  if (bad(e.base_accel_filter_hz) || e.base_accel_filter_hz <= S(0))
+    return "estimator.base_accel_filter_hz: must be positive";
+  if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))
+    return "estimator.base_angular_accel_filter_hz: must be positive";
+  if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
+  const SetpointConfig<S>& s = c.setpoint;
+  if (bad(s.max_rate) || s.max_rate <= S(0)) return "setpoint.max_rate: must be positive";
+  if (bad(s.max_acceleration) || s.max_acceleration <= S(0)) return "setpoint.max_acceleration: must be positive";
+  if (bad(s.follow_deadband) || s.follow_deadband < S(0)) return "setpoint.follow_deadband: must be >= 0";
+  if (bad(s.follow_time_constant) || s.follow_time_constant < S(0))
+    return "setpoint.follow_time_constant: must be >= 0";
+  if (bad(s.fpv_time_constant) || s.fpv_time_constant < S(0)) return "setpoint.fpv_time_constant: must be >= 0";
+  if (bad(s.command_rate_limit) || s.command_rate_limit <= S(0)) return "setpoint.command_rate_limit: must be positive";
+  const SupervisorConfig<S>& v = c.supervisor;
+  if (v.imu_timeout_ns <= 0) return "supervisor.imu_timeout: must be positive";
+  if (v.joint_timeout_ns <= 0) return "supervisor.joint_timeout: must be positive";
+  if (v.runaway_time_ns <= 0) return "supervisor.runaway_time: must be positive";
+  if (v.recovery_ns < 0) return "supervisor.recovery_time: must be >= 0";
+  if (bad(v.runaway_error) || v.runaway_error <= S(0)) return "supervisor.runaway_error: must be positive";
+  return nullptr;
+}
+
+}  // namespace gimbal::control

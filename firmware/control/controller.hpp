@@ -1,0 +1,258 @@
+// One control tick (docs/architecture.md, "One control tick"): estimate, setpoint, pose law,
+// dynamics and rate law, supervisor. Fixed size for N joints, templated on the scalar,
+// allocation-free, and no input can make it command a NaN torque.
+#pragma once
+
+#include "estimator.hpp"
+#include "pose_law.hpp"
+#include "rate_law.hpp"
+#include "setpoint.hpp"
+#include "supervisor.hpp"
+
+namespace gimbal::control {
+
+template <typename S, int N> struct Inputs {
+  hal::TimeNs now_ns = 0;
+  hal::ImuSample<S> imu{};
+  bool imu_new = false;  ///< imu holds a sample not seen by a previous tick
+  hal::JointStates<S, N> joints{};
+  /// The autopilot's view of the vehicle, or nullptr when it sends none.
+  const hal::VehicleState<S>* vehicle = nullptr;
+};
+
+template <typename S, int N> struct Outputs {
+  VecN<S, N> torque = VecN<S, N>::Zero();  ///< joint torque commands [N m]; zero unless drives_enabled
+  bool drives_enabled = false;
+  hal::Lifecycle state = hal::Lifecycle::inactive;
+  FaultReason reason = FaultReason::none;  ///< held while in fault
+  Mode mode = Mode::lock;
+  // Telemetry.
+  Mat3<S> tool_estimate = Mat3<S>::Identity();  ///< R_t estimated
+  Mat3<S> desired = Mat3<S>::Identity();        ///< R_d
+  Vec3<S> rate_estimate = Vec3<S>::Zero();      ///< omega_t estimated, in {t}
+  Vec3<S> rate_command = Vec3<S>::Zero();       ///< omega_c, in {t}
+  Vec3<S> pose_error = Vec3<S>::Zero();         ///< e_R
+  S pointing_error = S(0);                      ///< |e_R| against the estimate [rad]
+  S manipulability = S(0);
+  bool saturated = false;
+  bool estimator_ready = false;
+  std::uint32_t rejected_commands = 0;
+};
+
+template <typename S, int N> class Controller {
+ public:
+  /// Validates and takes the configuration and the controller's model (copied, finalized by
+  /// the caller). Returns nullptr, or the first bad field and why; the controller then stays
+  /// inactive.
+  const char* configure(const ControllerConfig<S, N>& config, const Model<S, N>& model) {
+    configured_ = false;
+    if (const char* err = validate<S, N>(config)) return err;
+    config_ = config;
+    model_ = model;
+    const Gains<S> g = gains_from_bandwidth<S>(config.tuning);
+    estimator_.configure(config.estimator);
+    base_.configure(config.estimator, config.rate_hz);
+    setpoint_.configure(config.setpoint, config.rate_hz);
+    pose_.configure(config.pose_law, g.k, config.max_pose_rate);
+    rate_.configure(config, model_, data_);
+    supervisor_.configure(config.supervisor, model_);
+    dt_ = S(1) / config.rate_hz;
+    home_tool_ = forward_kinematics<S, N>(model_, data_, VecN<S, N>::Zero()).R;  // R_{0t}(0)
+    state_ = hal::Lifecycle::inactive;
+    reason_ = FaultReason::none;
+    configured_ = true;
+    return nullptr;
+  }
+
+  /// Ask to go active (after calibration, when no fault condition holds).
+  void start() { start_requested_ = true; }
+  /// Go inactive: drives off, no torque.
+  void stop() {
+    start_requested_ = false;
+    state_ = hal::Lifecycle::inactive;
+  }
+  /// Ask to leave the fault state once its cause has been gone for supervisor.recovery_time
+  /// (a request made while the cause is still present is refused: ask again later).
+  void clear_fault() { clear_requested_ = true; }
+  /// A drive refused to enable (the HAL runner reports it).
+  void report_enable_failure() { enter_fault(FaultReason::enable_failed, last_now_); }
+
+  /// A user command. Returns false (and counts it) when it carries a NaN or inf.
+  bool command(const Command<S>& c) {
+    const bool ok = std::isfinite(c.pan_rate) && std::isfinite(c.tilt_rate) && std::isfinite(c.roll_rate) &&
+                    c.quaternion_wxyz.allFinite() && c.quaternion_wxyz.norm() > S(0.5);
+    if (!ok) {
+      ++out_.rejected_commands;
+      return false;
+    }
+    setpoint_.command(c);
+    return true;
+  }
+
+  const Outputs<S, N>& tick(const Inputs<S, N>& in) {
+    last_now_ = in.now_ns;
+    out_.torque.setZero();
+    out_.drives_enabled = false;
+    if (!configured_) {
+      out_.state = hal::Lifecycle::inactive;
+      return out_;
+    }
+    // Joint states, sanitised (the supervisor faults on non-finite ones; keep the last good).
+    for (int i = 0; i < N; ++i) {
+      const hal::JointState<S>& j = in.joints[std::size_t(i)];
+      if (std::isfinite(j.position) && std::isfinite(j.velocity)) {
+        q_(i) = j.position;
+        qd_(i) = j.velocity;
+      }
+    }
+    const bool active = state_ == hal::Lifecycle::active;
+    const FaultReason cause = supervisor_.check(in.now_ns, in.imu, in.imu_new, in.joints, out_.pointing_error, active);
+
+    // Estimate (eq 100-102).
+    const hal::VehicleState<S>* vehicle =
+        in.vehicle != nullptr && in.vehicle->valid && in.now_ns - in.vehicle->timestamp_ns <= config_.vehicle_timeout_ns &&
+                in.vehicle->acceleration.allFinite() && in.vehicle->rate.allFinite()
+            ? in.vehicle
+            : nullptr;
+    if (in.imu_new && cause != FaultReason::non_finite_input) {
+      Vec3<S> comp = Vec3<S>::Zero();
+      if (vehicle != nullptr && vehicle->has_acceleration && vehicle->acceleration.allFinite())
+        comp = estimator_.orientation().transpose() * vehicle->acceleration;
+      estimator_.update(in.imu, comp);
+      if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
+    }
+    out_.estimator_ready = estimator_.ready();
+    forward_kinematics<S, N>(model_, data_, q_);
+    body_jacobian<S, N>(model_, data_);
+    const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
+    base_.template update<N>(data_.tool, J, qd_, estimator_.orientation(), estimator_.rate(), accel_,
+                             vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
+    const Mat3<S> R0 = base_.motion().pose.R;
+    const Mat3<S> R_home = R0 * home_tool_;
+
+    // Lifecycle.
+    switch (state_) {
+      case hal::Lifecycle::inactive:
+        if (start_requested_ && estimator_.ready() && cause == FaultReason::none) activate(R0);
+        break;
+      case hal::Lifecycle::active:
+        if (cause != FaultReason::none) enter_fault(cause, in.now_ns);
+        break;
+      case hal::Lifecycle::fault:
+        if (cause != FaultReason::none) {
+          clear_since_ = -1;
+          clear_requested_ = false;  // a request while the cause persists is refused, not queued
+        } else {
+          if (clear_since_ < 0) clear_since_ = in.now_ns;
+          if ((clear_requested_ || config_.supervisor.auto_recover) &&
+              in.now_ns - clear_since_ >= config_.supervisor.recovery_ns && estimator_.ready()) {
+            clear_requested_ = false;
+            activate(R0);
+          }
+        }
+        break;
+    }
+
+    if (state_ == hal::Lifecycle::active) {
+      const Reference<S>& ref = setpoint_.step(R0, Vec3<S>(R0 * base_.motion().twist.template head<3>()), R_home);
+      const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
+      const RateOutput<S, N>& ro =
+          rate_.compute(model_, data_, base_.motion(), q_, qd_, pc.rate, pc.rate_dot, estimator_.rate());
+      if (!ro.torque.allFinite()) {
+        enter_fault(FaultReason::non_finite_output, in.now_ns);
+      } else {
+        out_.torque = ro.torque;
+        out_.drives_enabled = true;
+      }
+      out_.desired = ref.R;
+      out_.rate_command = pc.rate;
+      out_.pose_error = pc.error;
+      out_.pointing_error = pc.angle;
+      out_.saturated = ro.saturated;
+      out_.manipulability = ro.manipulability;
+    } else if (state_ == hal::Lifecycle::fault && config_.supervisor.action == FaultAction::hold &&
+               reason_ != FaultReason::enable_failed && joints_usable(in)) {
+      hold();
+    }
+    if (state_ != hal::Lifecycle::active) out_.pointing_error = S(0);
+    out_.state = state_;
+    out_.reason = reason_;
+    out_.mode = setpoint_.mode();
+    out_.tool_estimate = estimator_.orientation();
+    out_.rate_estimate = estimator_.rate();
+    return out_;
+  }
+
+  const Outputs<S, N>& outputs() const { return out_; }
+  hal::Lifecycle state() const { return state_; }
+  FaultReason reason() const { return reason_; }
+  const AttitudeEstimator<S>& estimator() const { return estimator_; }
+  const BaseEstimator<S>& base_estimator() const { return base_; }
+  const RateController<S, N>& rate_controller() const { return rate_; }
+  const SetpointGenerator<S>& setpoint() const { return setpoint_; }
+  const Model<S, N>& model() const { return model_; }
+  const ControllerConfig<S, N>& config() const { return config_; }
+
+ private:
+  void activate(const Mat3<S>& R0) {
+    setpoint_.reset(estimator_.orientation(), R0);
+    pose_.reset();
+    rate_.reset();
+    supervisor_.reset_runaway();
+    reason_ = FaultReason::none;
+    clear_since_ = -1;
+    state_ = hal::Lifecycle::active;
+  }
+
+  void enter_fault(FaultReason r, hal::TimeNs now) {
+    state_ = hal::Lifecycle::fault;
+    reason_ = r;
+    clear_since_ = -1;
+    clear_requested_ = false;
+    q_hold_ = q_;
+    (void)now;
+  }
+
+  // Holding needs every drive fresh, finite and healthy, whatever the first cause was.
+  bool joints_usable(const Inputs<S, N>& in) const {
+    for (const hal::JointState<S>& j : in.joints) {
+      if (!j.valid || j.fault != hal::DriveFault::none || !std::isfinite(j.position) || !std::isfinite(j.velocity) ||
+          in.now_ns - j.timestamp_ns > config_.supervisor.joint_timeout_ns)
+        return false;
+    }
+    return true;
+  }
+
+  // Fault action "hold": joint-space PD about the fault-instant angles, gravity compensated.
+  void hold() {
+    const VecN<S, N> m = rate_.axis_inertia();
+    const S kp = config_.supervisor.hold_stiffness, kd = config_.supervisor.hold_damping * S(2) * std::sqrt(kp);
+    const VecN<S, N> g = gravity_torque<S, N>(model_, data_, base_.motion().pose.R, q_);
+    VecN<S, N> t = g + m.cwiseProduct(kp * (q_hold_ - q_) - kd * qd_);
+    const VecN<S, N>& lim = rate_.torque_limit();
+    for (int i = 0; i < N; ++i) t(i) = std::isfinite(t(i)) ? std::max(-lim(i), std::min(lim(i), t(i))) : S(0);
+    out_.torque = t;
+    out_.drives_enabled = true;
+  }
+
+  ControllerConfig<S, N> config_{};
+  Model<S, N> model_{};
+  Data<S, N> data_{};
+  AttitudeEstimator<S> estimator_{};
+  BaseEstimator<S> base_{};
+  SetpointGenerator<S> setpoint_{};
+  PoseController<S> pose_{};
+  RateController<S, N> rate_{};
+  Supervisor<S, N> supervisor_{};
+  Outputs<S, N> out_{};
+  VecN<S, N> q_ = VecN<S, N>::Zero(), qd_ = VecN<S, N>::Zero(), q_hold_ = VecN<S, N>::Zero();
+  Vec3<S> accel_ = Vec3<S>(S(0), S(0), S(9.81));
+  Mat3<S> home_tool_ = Mat3<S>::Identity();
+  S dt_ = S(0.001);
+  hal::Lifecycle state_ = hal::Lifecycle::inactive;
+  FaultReason reason_ = FaultReason::none;
+  hal::TimeNs clear_since_ = -1, last_now_ = 0;
+  bool configured_ = false, start_requested_ = false, clear_requested_ = false;
+};
+
+}  // namespace gimbal::control

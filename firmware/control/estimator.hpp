@@ -1,0 +1,227 @@
+// Attitude of the tool from its IMU (complementary filter on SO(3) with gyro-bias
+// estimation, accelerometer gating, start-up levelling and gyro calibration), and the base
+// (vehicle) motion from the tool estimate, the joint states and eq 102.
+#pragma once
+
+#include "config.hpp"
+#include "geometry.hpp"
+#include "core/kinematics.hpp"
+#include "hal/types.hpp"
+
+namespace gimbal::control {
+
+/// Mahony-type complementary filter on SO(3):
+///   R <- R exp((omega_m - b + kP sigma) dt),  b <- b - kI sigma dt,
+///   sigma = u_meas x u_pred (u: the "up" direction in {t}, measured from the accelerometer,
+///   predicted as R^T e_z), applied only while the accelerometer reads about 1 g and the
+///   tool turns slowly (it lies in turns). kP = 2 pi f_c, kI = (2 pi f_b)^2.
+/// Yaw about the world vertical is not observable from the accelerometer: it is held by the
+/// gyro (bias calibrated at rest) and can be slaved to the autopilot's heading (set_yaw_reference).
+template <typename S> class AttitudeEstimator {
+ public:
+  enum class Phase : std::uint8_t { calibrating = 0, running = 1 };
+
+  void configure(const EstimatorConfig<S>& config) {
+    config_ = config;
+    const S two_pi = S(6.283185307179586);
+    kp_ = two_pi * config.crossover_hz;
+    ki_ = (two_pi * config.bias_crossover_hz) * (two_pi * config.bias_crossover_hz);
+    reset();
+  }
+
+  /// Forget everything: calibrate and level again from the next samples.
+  void reset() {
+    phase_ = Phase::calibrating;
+    R_.setIdentity();
+    bias_.setZero();
+    rate_.setZero();
+    restart_calibration();
+    have_time_ = false;
+    accel_used_ = false;
+  }
+
+  /// One IMU sample. accel_compensation: the non-gravitational acceleration of the tool
+  /// expressed in {t} when it is known (from the autopilot), else zero.
+  void update(const hal::ImuSample<S>& sample, const Vec3<S>& accel_compensation = Vec3<S>::Zero()) {
+    if (!sample.valid || !finite3<S>(sample.gyro) || !finite3<S>(sample.accel)) return;
+    S dt = S(0);
+    if (have_time_) {
+      if (sample.timestamp_ns <= last_ns_) return;  // stale or repeated sample
+      dt = S(sample.timestamp_ns - last_ns_) * S(1e-9);
+    } else {
+      have_time_ = true;
+    }
+    last_ns_ = sample.timestamp_ns;
+    if (phase_ == Phase::calibrating) {
+      calibrate(sample);
+      return;
+    }
+    const Vec3<S> w = sample.gyro - bias_;
+    const Vec3<S> w_prev = rate_;
+    rate_ = w;
+    if (!(dt > S(0)) || dt > config_.max_dt) return;  // a gap: do not integrate across it
+    // Propagate with the gyro (trapezoid over the sample interval: second order, no half-sample
+    // lag), then correct with the accelerometer sample of the same instant.
+    R_ = R_ * so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt)));
+    const Vec3<S> f = sample.accel - accel_compensation;
+    const S n = f.norm();
+    accel_used_ = std::abs(n - config_.gravity) < config_.accel_gate * config_.gravity && w.norm() < config_.rate_gate;
+    if (accel_used_) {
+      const Vec3<S> u_meas = f / n;
+      const Vec3<S> u_pred = R_.row(2).transpose();
+      const Vec3<S> sigma = u_meas.cross(u_pred);
+      bias_ -= ki_ * sigma * dt;
+      R_ = R_ * so3::exp<S>(Vec3<S>(kp_ * sigma * dt));
+    }
+    orthonormalize<S>(R_);
+  }
+
+  /// Rotates the estimate about the world vertical so that its heading matches R_ref's
+  /// (used when the autopilot supplies the vehicle attitude), leaving tilt untouched.
+  void set_heading_from(const Mat3<S>& R_ref_tool) {
+    const S yaw_est = heading_of(R_), yaw_ref = heading_of(R_ref_tool);
+    const S d = yaw_ref - yaw_est;
+    R_ = so3::exp<S>(Vec3<S>(S(0), S(0), d)) * R_;
+  }
+
+  Phase phase() const { return phase_; }
+  bool ready() const { return phase_ == Phase::running; }
+  /// Tool orientation in the world, R_t (eq 100).
+  const Mat3<S>& orientation() const { return R_; }
+  /// Bias-corrected body rate of the tool, omega_{b_t} in {t} [rad/s].
+  const Vec3<S>& rate() const { return rate_; }
+  const Vec3<S>& bias() const { return bias_; }
+  bool accel_used() const { return accel_used_; }
+  /// Calibration was restarted because the gyro moved (not at rest) this many times.
+  std::uint32_t calibration_restarts() const { return restarts_; }
+
+  /// Heading of a frame: the angle about the world z of its x axis projected on the
+  /// horizontal plane; when x is within 60 deg of vertical (a camera looking down), of its
+  /// z axis instead. Used only for heading alignment, never inside the attitude loop.
+  static S heading_of(const Mat3<S>& R) {
+    const Vec3<S> x = R.col(0);
+    if (x.x() * x.x() + x.y() * x.y() > S(0.25)) return std::atan2(x.y(), x.x());
+    const Vec3<S> z = R.col(2);  // x near vertical: use the frame's z (pointing forward-ish)
+    return std::atan2(z.y(), z.x());
+  }
+
+ private:
+  void restart_calibration() {
+    gyro_sum_.setZero();
+    accel_sum_.setZero();
+    gyro_min_.setConstant(S(1e30));
+    gyro_max_.setConstant(S(-1e30));
+    count_ = 0;
+  }
+
+  void calibrate(const hal::ImuSample<S>& s) {
+    if (count_ == 0) calibration_start_ns_ = s.timestamp_ns;
+    gyro_min_ = gyro_min_.cwiseMin(s.gyro);
+    gyro_max_ = gyro_max_.cwiseMax(s.gyro);
+    if ((gyro_max_ - gyro_min_).maxCoeff() > S(2) * config_.rest_rate) {  // moved: start over after this sample
+      ++restarts_;
+      restart_calibration();
+      return;
+    }
+    gyro_sum_ += s.gyro;
+    accel_sum_ += s.accel;
+    ++count_;
+    const S elapsed = S(s.timestamp_ns - calibration_start_ns_) * S(1e-9);
+    if (elapsed + S(1e-9) < config_.calibration_s) return;
+    const S inv = S(1) / S(count_);
+    bias_ = gyro_sum_ * inv;
+    const Vec3<S> a = accel_sum_ * inv;
+    if (a.norm() > S(0.5) * config_.gravity) {
+      // Level: R^T e_z = a / |a| (the accelerometer reads +g up at rest), shortest arc.
+      R_ = rotation_between<S>(Vec3<S>(a / a.norm()), Vec3<S>::UnitZ());
+    }
+    rate_.setZero();
+    phase_ = Phase::running;
+  }
+
+  EstimatorConfig<S> config_{};
+  S kp_ = S(0), ki_ = S(0);
+  Phase phase_ = Phase::calibrating;
+  Mat3<S> R_ = Mat3<S>::Identity();
+  Vec3<S> bias_ = Vec3<S>::Zero(), rate_ = Vec3<S>::Zero();
+  Vec3<S> gyro_sum_ = Vec3<S>::Zero(), accel_sum_ = Vec3<S>::Zero();
+  Vec3<S> gyro_min_ = Vec3<S>::Zero(), gyro_max_ = Vec3<S>::Zero();
+  std::uint32_t count_ = 0, restarts_ = 0;
+  hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0;
+  bool have_time_ = false;
+  bool accel_used_ = false;
+};
+
+/// The base (vehicle) motion the dynamics need, from the tool estimate and the joints:
+///   R_0 = R_t R_{0t}(q)^T (eq 100),
+///   omega_0 = R_{0t} (omega_t - J_omega qd) (eq 102 solved for the base rate),
+///   omega_0-dot by a second-order filtered differentiator,
+///   a_0 (world) = R_t f + g - (alpha_0 x r + omega_0 x (omega_0 x r)) low-passed, with r the tool
+///   origin seen from the base origin (the joints' own motion is neglected in the lever arm),
+/// or the autopilot's attitude, rate and acceleration where it supplies them.
+template <typename S> class BaseEstimator {
+ public:
+  void configure(const EstimatorConfig<S>& c, S rate_hz) {
+    const S two_pi = S(6.283185307179586);
+    wf_ = two_pi * c.base_angular_accel_filter_hz;
+    af_ = two_pi * c.base_accel_filter_hz;
+    dt_ = S(1) / rate_hz;
+    gravity_ = c.gravity;
+    reset();
+  }
+  void reset() {
+    initialised_ = false;
+    w_f_.setZero();
+    w_dot_.setZero();
+    accel_.setZero();
+    motion_ = BaseMotion<S>{};
+  }
+
+  /// tool: g_{0,t}(q) and J_omega, qd, the tool estimate, the raw accelerometer reading.
+  template <int N>
+  void update(const SE3<S>& g0t, const Mat3N<S, N>& J_omega, const VecN<S, N>& qd, const Mat3<S>& R_t,
+              const Vec3<S>& w_t, const Vec3<S>& specific_force, const hal::VehicleState<S>* vehicle) {
+    Mat3<S> R0 = R_t * g0t.R.transpose();
+    Vec3<S> w0 = g0t.R * (w_t - J_omega * qd);
+    if (vehicle != nullptr && vehicle->has_rate) w0 = vehicle->rate;
+    if (!initialised_) {
+      w_f_ = w0;
+      w_dot_.setZero();
+      initialised_ = true;
+    }
+    // State-variable filter: x1' = x2, x2' = wf^2 (u - x1) - 2 zeta wf x2 (semi-implicit Euler).
+    const S z = S(0.8);
+    w_dot_ += dt_ * (wf_ * wf_ * (w0 - w_f_) - S(2) * z * wf_ * w_dot_);
+    w_f_ += dt_ * w_dot_;
+    Vec3<S> a0;
+    if (vehicle != nullptr && vehicle->has_acceleration) {
+      a0 = vehicle->acceleration;
+      accel_ = a0;
+    } else {
+      const Vec3<S> r = R0 * g0t.p;  // tool origin from the base origin, world
+      const Vec3<S> wr = R0 * w0, ar = R0 * w_dot_;
+      const Vec3<S> g(S(0), S(0), -gravity_);
+      a0 = R_t * specific_force + g - (ar.cross(r) + wr.cross(wr.cross(r)));
+      const S k = af_ * dt_ / (S(1) + af_ * dt_);
+      accel_ += k * (a0 - accel_);
+    }
+    motion_.pose.R = R0;
+    motion_.pose.p.setZero();
+    motion_.twist << w0, Vec3<S>::Zero();
+    // v = 0 in {0}: the body-frame v-dot is then the classical acceleration of the origin.
+    motion_.twist_dot << w_dot_, R0.transpose() * accel_;
+  }
+
+  /// The base motion for the dynamics (pose rotation, body twist with v = 0, its derivative).
+  const BaseMotion<S>& motion() const { return motion_; }
+  const Vec3<S>& angular_acceleration() const { return w_dot_; }
+  const Vec3<S>& acceleration_world() const { return accel_; }
+
+ private:
+  S wf_ = S(0), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81);
+  bool initialised_ = false;
+  Vec3<S> w_f_ = Vec3<S>::Zero(), w_dot_ = Vec3<S>::Zero(), accel_ = Vec3<S>::Zero();
+  BaseMotion<S> motion_{};
+};
+
+}  // namespace gimbal::control

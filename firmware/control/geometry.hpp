@@ -1,0 +1,43 @@
+// Small SO(3) helpers of the control loop (rotation between vectors, re-orthonormalisation,
+// finiteness checks).
+#pragma once
+
+#include "core/lie.hpp"
+
+#include <cmath>
+
+namespace gimbal::control {
+
+/// Shortest rotation taking unit vector a to unit vector b (R a = b); for a = -b a half turn
+/// about an axis perpendicular to a.
+template <typename S> inline Mat3<S> rotation_between(const Vec3<S>& a, const Vec3<S>& b) {
+  const Vec3<S> c = a.cross(b);
+  const S d = a.dot(b);
+  if (d < S(-0.999999)) {
+    Vec3<S> e = Vec3<S>::Zero();
+    int least = 0;
+    a.cwiseAbs().minCoeff(&least);
+    e(least) = S(1);
+    const Vec3<S> axis = a.cross(e).normalized();
+    return S(2) * axis * axis.transpose() - Mat3<S>::Identity();
+  }
+  // Rodrigues with sin = |c|, cos = d: I + hat(c) + hat(c)^2 / (1 + d).
+  const Mat3<S> C = so3::hat<S>(c);
+  return Mat3<S>::Identity() + C + C * C / (S(1) + d);
+}
+
+/// Re-orthonormalises a rotation that drifted by round-off (Gram-Schmidt on the columns).
+template <typename S> inline void orthonormalize(Mat3<S>& R) {
+  Vec3<S> x = R.col(0).normalized();
+  Vec3<S> y = R.col(1) - x * x.dot(R.col(1));
+  y.normalize();
+  R.col(0) = x;
+  R.col(1) = y;
+  R.col(2) = x.cross(y);
+}
+
+template <typename S> inline bool finite3(const Vec3<S>& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+}  // namespace gimbal::control

@@ -1,0 +1,157 @@
+// The rate loop of seed 3.2: computed torque, eq 107-112, with the base-motion terms of
+// eq 102-106, a singularity-robust J_omega inverse (correction 6), torque limits and integrator
+// anti-windup; and the PID-only baseline at the same bandwidth.
+#pragma once
+
+#include "config.hpp"
+#include "core/dynamics.hpp"
+
+#include <Eigen/LU>
+
+namespace gimbal::control {
+
+/// Damped (singularity-robust) inverse of J_omega (3 x N), Nakamura-Hanafusa damping:
+/// J# = J^T (J J^T + lambda^2 I)^-1 = (J^T J + lambda^2 I)^-1 J^T, lambda^2 = lambda_max^2 (1 - w / w0)^2
+/// when the manipulability w = sqrt(det) falls below w0, else 0 (the exact inverse for N = 3).
+/// Returns w.
+template <typename S, int N>
+inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out) {
+  if constexpr (N <= 3) {
+    const MatN<S, N> A = J.transpose() * J;
+    const S det = A.determinant();
+    const S w = std::sqrt(det > S(0) ? det : S(0));
+    const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
+    MatN<S, N> Ad = A;
+    Ad.diagonal().array() += l * l;
+    out = Ad.inverse() * J.transpose();
+    return w;
+  } else {
+    const Mat3<S> A = J * J.transpose();
+    const S det = A.determinant();
+    const S w = std::sqrt(det > S(0) ? det : S(0));
+    const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
+    Mat3<S> Ad = A;
+    Ad.diagonal().array() += l * l;
+    out = J.transpose() * Ad.inverse();
+    return w;
+  }
+}
+
+template <typename S, int N> struct RateOutput {
+  VecN<S, N> torque = VecN<S, N>::Zero();        ///< commanded joint torques, limited [N m]
+  VecN<S, N> unlimited = VecN<S, N>::Zero();     ///< before the torque limit [N m]
+  VecN<S, N> qdd = VecN<S, N>::Zero();           ///< joint accelerations the law asked for [rad/s^2]
+  Vec3<S> rate_error = Vec3<S>::Zero();          ///< e_w (eq 110) [rad/s]
+  S manipulability = S(0);                       ///< sqrt(det) of J_omega's Gram matrix
+  bool saturated = false;
+};
+
+template <typename S, int N> class RateController {
+ public:
+  /// model: the controller's model (finalized); it must outlive the controller.
+  void configure(const ControllerConfig<S, N>& c, const Model<S, N>& model, Data<S, N>& data) {
+    law_ = c.rate_law;
+    gains_ = gains_from_bandwidth<S>(c.tuning);
+    for (int i = 0; i < N; ++i) limit_(i) = std::min(c.torque_limit(i), model.effort_limit(i));
+    lambda_ = c.jacobian_damping;
+    w0_ = c.jacobian_threshold;
+    null_damping_ = c.null_space_damping;
+    max_integral_ = c.max_integral_accel;
+    feedforward_ = c.angular_accel_feedforward;
+    dt_ = S(1) / c.rate_hz;
+    // The baseline's constant axis inertias: diag M at the zero pose (what a tuner identifies).
+    axis_inertia_ = mass_matrix<S, N>(model, data, VecN<S, N>::Zero()).diagonal();
+    reset();
+  }
+
+  void reset() {
+    integral_.setZero();
+    joint_integral_.setZero();
+  }
+
+  /// One rate-loop step. Needs nothing precomputed in data: it runs FK, J, J-dot and RNEA.
+  /// base: the estimated base motion (BaseEstimator); w_c, w_c_dot: pose law output; w_t:
+  /// estimated tool body rate.
+  const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
+                                  const VecN<S, N>& q, const VecN<S, N>& qd, const Vec3<S>& w_c,
+                                  const Vec3<S>& w_c_dot, const Vec3<S>& w_t) {
+    forward_kinematics<S, N>(model, data, q);
+    body_jacobian<S, N>(model, data);
+    const Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
+    Eigen::Matrix<S, N, 3> Jinv;
+    out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv);
+    const Vec3<S> e = w_c - w_t;  // eq 110
+    out_.rate_error = e;
+    if (law_ == RateLaw::computed_torque) {
+      body_jacobian_derivative<S, N>(data, qd);
+      const Mat3N<S, N> Jd = data.body_jacobian_dot.template topRows<3>();
+      const Vec3<S> w0 = base.twist.template head<3>(), w0d = base.twist_dot.template head<3>();
+      // d/dt (Ad_{R_0t}^-1 w_0), eq 106.
+      const Vec3<S> base_term = base_rate_in_tool_derivative<S, N>(data, qd, w0, w0d);
+      Vec3<S> integral = integral_ + e * dt_;
+      Vec3<S> ki_int = gains_.ki * integral;
+      const S n = ki_int.norm();
+      if (n > max_integral_) {
+        ki_int *= max_integral_ / n;
+        integral *= max_integral_ / n;
+      }
+      Vec3<S> nu = gains_.kp * e + ki_int;  // desired tool angular acceleration (eq 112)
+      if (feedforward_) nu += w_c_dot;
+      // qdd = J^-1 (w_t-dot - J-dot qd - d/dt(R_0t^T w_0)) (eq 104 solved), then
+      // tau = M qdd + c + g (+ friction) = h~ + M~ w_t-dot (eq 107-109) in one RNEA pass.
+      VecN<S, N> qdd = Jinv * (nu - Jd * qd - base_term);
+      if constexpr (N > 3) qdd -= null_damping_ * (qd - Jinv * (J * qd));
+      out_.qdd = qdd;
+      out_.unlimited = rnea<S, N>(model, data, base, q, qd, qdd);
+      out_.saturated = limit();
+      if (!out_.saturated) integral_ = integral;  // conditional integration (anti-windup)
+    } else {
+      // PID-only baseline: per-joint PI on the joint-mapped rate error, constant axis inertia,
+      // no gravity, Coriolis or base-motion feed-forward.
+      const VecN<S, N> eq = Jinv * e;
+      VecN<S, N> integral = joint_integral_ + eq * dt_;
+      for (int i = 0; i < N; ++i) {
+        const S m = gains_.ki * integral(i);
+        if (std::abs(m) > max_integral_) integral(i) = (m > S(0) ? max_integral_ : -max_integral_) / gains_.ki;
+      }
+      const VecN<S, N> acc = gains_.kp * eq + gains_.ki * integral;
+      out_.qdd = acc;
+      out_.unlimited = axis_inertia_.cwiseProduct(acc);
+      out_.saturated = limit();
+      if (!out_.saturated) joint_integral_ = integral;
+    }
+    return out_;
+  }
+
+  const VecN<S, N>& torque_limit() const { return limit_; }
+  const VecN<S, N>& axis_inertia() const { return axis_inertia_; }
+  const Gains<S>& gains() const { return gains_; }
+  /// The rate-error integral int e_w dt of the computed-torque law [rad].
+  const Vec3<S>& integral() const { return integral_; }
+
+ private:
+  bool limit() {
+    bool sat = false;
+    for (int i = 0; i < N; ++i) {
+      const S t = out_.unlimited(i);
+      S c = t;
+      if (c > limit_(i)) c = limit_(i);
+      if (c < -limit_(i)) c = -limit_(i);
+      if (!(c == c)) c = S(0);
+      sat = sat || c != t;
+      out_.torque(i) = c;
+    }
+    return sat;
+  }
+
+  RateLaw law_ = RateLaw::computed_torque;
+  Gains<S> gains_{};
+  VecN<S, N> limit_ = VecN<S, N>::Zero(), axis_inertia_ = VecN<S, N>::Ones();
+  S lambda_ = S(0), w0_ = S(0), null_damping_ = S(0), max_integral_ = S(0), dt_ = S(0.001);
+  bool feedforward_ = true;
+  Vec3<S> integral_ = Vec3<S>::Zero();
+  VecN<S, N> joint_integral_ = VecN<S, N>::Zero();
+  RateOutput<S, N> out_{};
+};
+
+}  // namespace gimbal::control

@@ -1,0 +1,459 @@
+// The SIL runner (runner.hpp). One control tick: loop.step() at plant time t (the HAL reads the
+// sensors as of t), then the plant advances one control period with the torque held.
+#include "runner.hpp"
+
+#include "control/loop.hpp"
+#include "host/urdf_model.hpp"
+#include "sim/plant/perturb.hpp"
+#include "sim/plant/plant.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <ostream>
+#include <sstream>
+
+namespace gimbal::sil {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+Stats stats_of(std::vector<double>& v) {
+  Stats s;
+  if (v.empty()) return s;
+  double sq = 0;
+  for (double x : v) {
+    sq += x * x;
+    s.max = std::max(s.max, x);
+  }
+  s.rms = std::sqrt(sq / double(v.size()));
+  const std::size_t k = std::min(v.size() - 1, std::size_t(std::ceil(0.99 * double(v.size()))) - 1);
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  s.p99 = v[k];
+  return s;
+}
+
+control::Mode mode_of(const std::string& m) {
+  if (m == "follow") return control::Mode::follow;
+  if (m == "fpv") return control::Mode::fpv;
+  if (m == "rate") return control::Mode::rate;
+  if (m == "angle") return control::Mode::angle;
+  if (m == "recenter") return control::Mode::recenter;
+  return control::Mode::lock;
+}
+
+// Vehicle-style roll, pitch, yaw [deg] -> rotation Rz Ry Rx: an interface convenience of the
+// scenario file only; nothing inside the loop sees angles.
+Mat3<double> from_rpy_deg(const std::array<double, 3>& a) {
+  return (Eigen::AngleAxisd(a[2] * kDeg, Vec3<double>::UnitZ()) * Eigen::AngleAxisd(a[1] * kDeg, Vec3<double>::UnitY()) *
+          Eigen::AngleAxisd(a[0] * kDeg, Vec3<double>::UnitX()))
+      .toRotationMatrix();
+}
+
+// The rest pose of the unpowered gimbal: a local minimum of its potential energy from q_init
+// (Newton on g(q) with a numerical diagonal), resting on an end stop's spring where gravity
+// pushes it there; then settled by simulating the unpowered plant (end stops, friction) so
+// the run starts truly still: the gyro is calibrated on a still gimbal, as on the bench.
+template <int N>
+VecN<double, N> rest_pose(const Model<double, N>& m, const Mat3<double>& R0, VecN<double, N> q, double stop_stiffness) {
+  Data<double, N> d;
+  for (int it = 0; it < 200; ++it) {
+    const VecN<double, N> g = gravity_torque<double, N>(m, d, R0, q);
+    if (g.norm() < 1e-12) break;
+    for (int i = 0; i < N; ++i) {
+      VecN<double, N> qp = q;
+      qp(i) += 1e-6;
+      double k = (gravity_torque<double, N>(m, d, R0, qp)(i) - g(i)) / 1e-6;  // d g_i / d q_i
+      const bool on_stop = q(i) >= m.upper(i) || q(i) <= m.lower(i);
+      if (on_stop) k += stop_stiffness;
+      const double step = k > 1e-9 ? -g(i) / k : -0.2 * g(i) / (std::abs(k) + 1e-3);
+      q(i) += std::max(-0.3, std::min(0.3, step));
+      // Past a limit only as far as the stop's spring balances gravity.
+      const double over = std::abs(g(i)) / stop_stiffness + 0.02;
+      q(i) = std::max(m.lower(i) - over, std::min(m.upper(i) + over, q(i)));
+    }
+  }
+  return q;
+}
+
+// The autopilot: samples of the vehicle's true motion at its rate, delivered after its
+// latency, with noise (seeded).
+template <typename S, int N> class AutopilotSource final : public hal::VehicleSource<S> {
+ public:
+  AutopilotSource(const Scenario& sc, const sim::PlantSimulation<S, N>& plant, sim::Rng rng)
+      : plant_(plant), rng_(rng), period_(1.0 / sc.autopilot_rate_hz), latency_(sc.autopilot_latency_ms * 1e-3),
+        accel_noise_(sc.autopilot_acceleration_noise), rate_noise_(sc.autopilot_rate_noise_dps * kDeg),
+        send_rate_(sc.autopilot_rate) {}
+  bool read(hal::VehicleState<S>& out) override {
+    const double t = plant_.now_s() - latency_;
+    if (t < 0) return false;
+    const auto k = std::int64_t(std::floor(t / period_));
+    if (k <= last_) return false;
+    last_ = k;
+    const double ts = double(k) * period_;
+    const auto b = plant_.base_generator().sample(ts);
+    out.quaternion_wxyz = so3::to_quaternion_wxyz<double>(b.motion.pose.R.template cast<double>()).template cast<S>();
+    Vec3<double> a = b.acceleration_world.template cast<double>(), w = b.motion.twist.template head<3>().template cast<double>();
+    for (int i = 0; i < 3; ++i) {
+      a(i) += accel_noise_ * rng_.normal();
+      w(i) += rate_noise_ * rng_.normal();
+    }
+    out.acceleration = a.template cast<S>();
+    out.has_acceleration = true;
+    out.rate = w.template cast<S>();
+    out.has_rate = send_rate_;
+    out.timestamp_ns = hal::TimeNs(std::llround(ts * 1e9));
+    out.valid = true;
+    return true;
+  }
+
+ private:
+  const sim::PlantSimulation<S, N>& plant_;
+  sim::Rng rng_;
+  double period_, latency_, accel_noise_, rate_noise_;
+  bool send_rate_;
+  std::int64_t last_ = -1;
+};
+
+template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfChain& chain, const RunOptions& opt) {
+  RunResult res;
+  res.scenario = sc.name;
+  res.model = sc.model;
+  res.scalar = std::is_same_v<S, float> ? "float" : "double";
+  res.joints = N;
+  res.duration = sc.duration;
+  const std::string law = opt.rate_law.value_or(sc.rate_law);
+  res.rate_law = law;
+  for (const PerJoint* p : {&sc.torque_limit, &sc.motor_torque_limit, &sc.motor_bandwidth_hz, &sc.motor_viscous,
+                            &sc.motor_coulomb, &sc.motor_cogging})
+    if (p->values.size() != 1 && p->values.size() != std::size_t(N))
+      throw ScenarioError(sc.file + ": a per-joint setting has " + std::to_string(p->values.size()) +
+                          " values; the model has " + std::to_string(N) + " joints (give 1 or " + std::to_string(N) + ")");
+  for (const FaultSpec& f : sc.faults)
+    if (f.joint > N) throw ScenarioError(sc.file + ": fault.joint " + std::to_string(f.joint) + " but the model has " +
+                                         std::to_string(N) + " joints");
+
+  // Models: the controller's nominal one, and the plant's, perturbed (seeded).
+  const Model<double, N> nominal = chain.model<N>();
+  sim::Rng rng(sc.seed);
+  sim::Rng mismatch_rng = rng.fork(100);
+  sim::MismatchConfig<double> mc;
+  mc.inertia_fraction = sc.mismatch_inertia;
+  mc.mass_fraction = sc.mismatch_mass;
+  mc.com_offset_m = sc.mismatch_com;
+  const Model<double, N> plant_double = sim::perturb_model<double, N>(nominal, mc, mismatch_rng);
+
+  // Plant configuration. Run time 0 is plant time `startup`.
+  sim::PlantConfig<S, N> pc;
+  pc.rate_hz = sc.plant_hz;
+  pc.seed = rng.fork(200).next();
+  pc.base.roll = S(sc.attitude_deg[0] * kDeg);
+  pc.base.pitch = S(sc.attitude_deg[1] * kDeg);
+  pc.base.yaw = S(sc.attitude_deg[2] * kDeg);
+  for (int a = 0; a < 3; ++a) {
+    pc.base.vibration.angular_rms(a) = S(sc.vibration_angular_rms_dps[std::size_t(a)] * kDeg);
+    pc.base.vibration.linear_rms(a) = S(sc.vibration_linear_rms[std::size_t(a)]);
+    pc.base.gust.angle_rms(a) = S(sc.gust_angle_rms_deg[std::size_t(a)] * kDeg);
+    pc.base.gust.linear_rms(a) = S(sc.gust_linear_rms[std::size_t(a)]);
+  }
+  pc.base.vibration.low_hz = S(sc.vibration_band_hz[0]);
+  pc.base.vibration.high_hz = S(sc.vibration_band_hz[1]);
+  pc.base.vibration.tones = sc.vibration_tones;
+  pc.base.gust.low_hz = S(sc.gust_band_hz[0]);
+  pc.base.gust.high_hz = S(sc.gust_band_hz[1]);
+  pc.base.vibration.start_s = pc.base.gust.start_s = S(sc.startup - sc.spinup);
+  pc.base.vibration.ramp_s = pc.base.gust.ramp_s = S(sc.spinup);
+  for (const ManeuverSpec& m : sc.maneuvers) {
+    sim::Maneuver<S> x;
+    x.kind = m.kind == "yaw_rate_step"  ? sim::ManeuverKind::yaw_rate_step
+             : m.kind == "roll_swing"   ? sim::ManeuverKind::roll_swing
+             : m.kind == "pitch_swing"  ? sim::ManeuverKind::pitch_swing
+                                        : sim::ManeuverKind::linear_acceleration;
+    const bool angular = x.kind != sim::ManeuverKind::linear_acceleration;
+    x.amplitude = S(angular ? m.amplitude * kDeg : m.amplitude);
+    x.frequency_hz = S(m.frequency_hz);
+    x.start_s = S(sc.startup + m.start);
+    x.duration_s = S(m.duration);
+    x.ramp_s = S(m.ramp);
+    x.direction = Vec3<S>(S(m.direction[0]), S(m.direction[1]), S(m.direction[2]));
+    pc.base.add(x);
+  }
+  pc.imu.rate_hz = S(sc.imu_rate_hz);
+  pc.imu.latency_s = S(sc.imu_latency_ms * 1e-3);
+  pc.imu.gyro_noise_density = S(sc.gyro_noise_density_dps * kDeg);
+  pc.imu.gyro_bias_sigma = S(sc.gyro_bias_sigma_dps * kDeg);
+  pc.imu.gyro_bias_walk = S(sc.gyro_bias_walk_dps * kDeg);
+  pc.imu.accel_noise_density = S(sc.accel_noise_density_ug * 1e-6 * 9.80665);
+  pc.imu.accel_bias_sigma = S(sc.accel_bias_sigma);
+  if (!sc.quantise) pc.imu.gyro_lsb = pc.imu.accel_lsb = S(0);
+  pc.encoder.counts_per_rev = sc.counts_per_rev;
+  pc.encoder.velocity = sc.encoder_velocity == "true" ? sim::EncoderVelocity::truth : sim::EncoderVelocity::difference;
+  for (int i = 0; i < N; ++i) {
+    auto& mo = pc.motor[std::size_t(i)];
+    const double lim = sc.motor_torque_limit.at(std::size_t(i));
+    mo.torque_limit = lim > 0 ? S(lim) : std::numeric_limits<S>::infinity();
+    mo.bandwidth_hz = S(sc.motor_bandwidth_hz.at(std::size_t(i)));
+    mo.viscous = S(sc.motor_viscous.at(std::size_t(i)));
+    mo.coulomb = S(sc.motor_coulomb.at(std::size_t(i)));
+    mo.cogging = S(sc.motor_cogging.at(std::size_t(i)));
+    mo.cogging_cycles = sc.cogging_cycles;
+  }
+  for (const FaultSpec& f : sc.faults) {
+    sim::FaultConfig fc;
+    fc.kind = f.kind == "imu_stop" ? sim::FaultKind::imu_stop
+              : f.kind == "joint_stop" ? sim::FaultKind::joint_stop
+                                       : sim::FaultKind::motor_error;
+    fc.joint = f.joint - 1;
+    fc.start_s = sc.startup + f.start;
+    fc.end_s = sc.startup + f.end;
+    fc.code = f.code;
+    pc.add_fault(fc);
+  }
+  const Model<S, N> plant_model = plant_double.template cast<S>();
+  auto plant = std::make_unique<sim::PlantSimulation<S, N>>(plant_model, pc);
+  VecN<double, N> q_init = VecN<double, N>::Zero();
+  for (int i = 0; i < N && i < 3; ++i) q_init(i) = sc.initial_joints_deg[std::size_t(i)] * kDeg;
+  const Mat3<double> R0 = plant->base_generator().at(0.0).pose.R.template cast<double>();
+  VecN<double, N> q0 = rest_pose<N>(plant_double, R0, q_init, double(pc.hard_stop.stiffness));
+  {
+    // Settle: 2 s of the unpowered plant on a still base, from the rest pose.
+    sim::PlantConfig<S, N> quiet = pc;
+    quiet.base = sim::BaseMotionConfig<S>{};
+    quiet.base.roll = pc.base.roll;
+    quiet.base.pitch = pc.base.pitch;
+    quiet.base.yaw = pc.base.yaw;
+    quiet.faults = {};
+    auto settle = std::make_unique<sim::PlantSimulation<S, N>>(plant_model, quiet);
+    settle->reset(q0.template cast<S>(), VecN<S, N>::Zero());
+    for (int k = 0; k < 2000; ++k) settle->advance(1'000'000);
+    q0 = settle->q().template cast<double>();
+  }
+  plant->reset(q0.template cast<S>(), VecN<S, N>::Zero());
+
+  // Controller.
+  control::ControllerConfig<S, N> cc;
+  cc.rate_hz = S(sc.control_hz);
+  cc.tuning.rate_natural_frequency_hz = S(sc.rate_natural_frequency_hz);
+  cc.tuning.rate_damping = S(sc.rate_damping);
+  cc.tuning.pose_bandwidth_hz = S(sc.pose_bandwidth_hz);
+  cc.pose_law = sc.pose_law == "spatial" ? control::PoseLaw::spatial : control::PoseLaw::tool;
+  cc.rate_law = law == "pid_only" ? control::RateLaw::pid_only : control::RateLaw::computed_torque;
+  for (int i = 0; i < N; ++i) cc.torque_limit(i) = S(sc.torque_limit.at(std::size_t(i)));
+  cc.angular_accel_feedforward = sc.angular_accel_feedforward;
+  cc.estimator.crossover_hz = S(sc.crossover_hz);
+  cc.estimator.bias_crossover_hz = S(sc.bias_crossover_hz);
+  cc.estimator.accel_gate = S(sc.accel_gate);
+  cc.estimator.rate_gate = S(sc.rate_gate);
+  cc.estimator.calibration_s = S(sc.calibration);
+  cc.estimator.base_accel_filter_hz = S(sc.base_accel_filter_hz);
+  cc.estimator.base_angular_accel_filter_hz = S(sc.base_angular_accel_filter_hz);
+  cc.setpoint.max_rate = S(sc.max_rate_dps * kDeg);
+  cc.setpoint.max_acceleration = S(sc.max_acceleration_dps2 * kDeg);
+  cc.setpoint.follow_deadband = S(sc.follow_deadband_deg * kDeg);
+  cc.setpoint.follow_time_constant = S(sc.follow_time_constant);
+  cc.setpoint.fpv_time_constant = S(sc.fpv_time_constant);
+  cc.supervisor.action = sc.fault_action == "hold" ? control::FaultAction::hold : control::FaultAction::torque_off;
+  cc.supervisor.auto_recover = sc.auto_recover;
+  cc.supervisor.recovery_ns = std::int64_t(sc.recovery_time * 1e9);
+  cc.supervisor.imu_timeout_ns = std::int64_t(sc.imu_timeout * 1e9);
+  cc.supervisor.joint_timeout_ns = std::int64_t(sc.joint_timeout * 1e9);
+  cc.supervisor.runaway_error = S(sc.runaway_error_deg * kDeg);
+  cc.supervisor.runaway_time_ns = std::int64_t(sc.runaway_time * 1e9);
+  auto ctl = std::make_unique<control::Controller<S, N>>();
+  if (const char* err = ctl->configure(cc, nominal.template cast<S>()))
+    throw ScenarioError(sc.file + ": controller: " + err);
+  std::unique_ptr<AutopilotSource<S, N>> autopilot;
+  if (sc.autopilot) autopilot = std::make_unique<AutopilotSource<S, N>>(sc, *plant, rng.fork(300));
+  control::ControlLoop<S, N> loop(*ctl, plant->clock(), plant->imu(), plant->drives(), autopilot.get());
+  ctl->start();
+
+  std::vector<CommandSpec> commands = sc.commands;
+  std::stable_sort(commands.begin(), commands.end(), [](const CommandSpec& a, const CommandSpec& b) { return a.at < b.at; });
+  std::size_t next_command = 0;
+
+  const auto dt_ns = std::int64_t(std::llround(1e9 / sc.control_hz));
+  const auto total = std::int64_t(std::llround((sc.startup + sc.duration) * sc.control_hz));
+  const auto start_tick = std::int64_t(std::llround(sc.startup * sc.control_hz));
+
+  std::vector<double> err, ex, ey, ez, est;
+  err.reserve(std::size_t(total - start_tick));
+  std::vector<double> tau_sq(N, 0.0), tau_max(N, 0.0);
+  std::size_t saturated = 0;
+  Mat3<double> C = Mat3<double>::Identity();  // estimator world -> true world, set at activation
+  bool aligned = false;
+  hal::Lifecycle last_state = hal::Lifecycle::inactive;
+  control::FaultReason last_reason = control::FaultReason::none;
+  // Settling: per goal-bearing command, the last run time the tool was outside tolerance.
+  struct Open {
+    std::size_t index;
+    double at;
+    double last_outside;
+  };
+  std::optional<Open> open;
+  const double tol = sc.settle_tolerance_deg * kDeg;
+
+  if (opt.log != nullptr) {
+    std::ostream& o = *opt.log;
+    o << "t,state,mode,error_deg,error_x_deg,error_y_deg,error_z_deg,estimate_error_deg";
+    for (int i = 0; i < N; ++i) o << ",tau" << i + 1;
+    for (int i = 0; i < N; ++i) o << ",q" << i + 1 << "_deg";
+    o << ",base_wx_dps,base_wy_dps,base_wz_dps,base_ax,base_ay,base_az,saturated\n";
+  }
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::int64_t progress_every = std::max<std::int64_t>(1, total / 100);
+  for (std::int64_t k = 0; k < total; ++k) {
+    const double t_run = double(k - start_tick) / sc.control_hz;
+    while (next_command < commands.size() && k >= start_tick && commands[next_command].at <= t_run + 1e-12) {
+      const CommandSpec& c = commands[next_command];
+      if (c.action == "clear_fault") {
+        ctl->clear_fault();
+      } else if (c.action == "start") {
+        ctl->start();
+      } else if (c.action == "stop") {
+        ctl->stop();
+      } else {
+        control::Command<S> cmd;
+        cmd.mode = mode_of(c.mode);
+        cmd.pan_rate = S(c.pan_dps * kDeg);
+        cmd.tilt_rate = S(c.tilt_dps * kDeg);
+        cmd.roll_rate = S(c.roll_dps * kDeg);
+        cmd.frame = c.frame == "vehicle" ? control::AngleFrame::vehicle : control::AngleFrame::world;
+        cmd.follow_pitch = c.follow_pitch;
+        cmd.after_recenter = mode_of(c.after);
+        Mat3<double> Rg = Mat3<double>::Identity();
+        if (c.quaternion_wxyz) {
+          const auto& q = *c.quaternion_wxyz;
+          Rg = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+        } else if (c.attitude_deg) {
+          Rg = from_rpy_deg(*c.attitude_deg);
+        }
+        // World-frame angles are given in the true world; the loop's world differs by C.
+        if (c.frame == "world" && aligned) Rg = C.transpose() * Rg;
+        cmd.quaternion_wxyz = so3::to_quaternion_wxyz<double>(Rg).template cast<S>();
+        ctl->command(cmd);
+        Settling s;
+        s.at = c.at;
+        s.command = c.mode;
+        res.settling.push_back(s);
+        const bool has_goal = c.mode == "angle" || c.mode == "recenter" || c.mode == "lock";
+        open = has_goal ? std::optional<Open>(Open{res.settling.size() - 1, c.at, c.at}) : std::nullopt;
+      }
+      ++next_command;
+    }
+    const control::Outputs<S, N>& out = loop.step();
+    if (out.state != last_state || out.reason != last_reason) {
+      res.events.push_back({t_run, control::to_string(out.state), control::to_string(out.reason)});
+      last_state = out.state;
+      last_reason = out.reason;
+    }
+    const Mat3<double> Rt = plant->tool_pose_world().R.template cast<double>();
+    if (out.state == hal::Lifecycle::active && !aligned) {
+      C = Rt * out.tool_estimate.template cast<double>().transpose();
+      aligned = true;
+      res.active_at = t_run;
+    }
+    const Mat3<double> Rd = C * out.desired.template cast<double>();
+    const Vec3<double> e = so3::log<double>(Mat3<double>(Rt.transpose() * Rd)) / kDeg;
+    const double est_e = so3::log<double>(Mat3<double>(Rt.transpose() * C * out.tool_estimate.template cast<double>())).norm() / kDeg;
+    if (k >= start_tick) {
+      ++res.scored_ticks;
+      if (out.state != hal::Lifecycle::active) ++res.inactive_ticks;
+      if (aligned) {
+        err.push_back(e.norm());
+        ex.push_back(std::abs(e.x()));
+        ey.push_back(std::abs(e.y()));
+        ez.push_back(std::abs(e.z()));
+        est.push_back(est_e);
+      }
+      bool sat = false;
+      for (int i = 0; i < N; ++i) {
+        const double t = double(out.torque(i));
+        tau_sq[std::size_t(i)] += t * t;
+        tau_max[std::size_t(i)] = std::max(tau_max[std::size_t(i)], std::abs(t));
+      }
+      sat = out.saturated;
+      saturated += sat;
+      if (open && aligned) {
+        const Mat3<double> Rg = C * ctl->setpoint().goal().template cast<double>();
+        if (so3::log<double>(Mat3<double>(Rt.transpose() * Rg)).norm() > tol) open->last_outside = t_run;
+        const bool next_is_new = next_command < commands.size() && commands[next_command].at <= t_run + 1.0 / sc.control_hz;
+        if (next_is_new || k == total - 1) {
+          if (open->last_outside < t_run) res.settling[open->index].time = open->last_outside - open->at;
+          open.reset();
+        }
+      }
+    }
+    if (opt.log != nullptr && k % opt.log_every == 0) {
+      std::ostream& o = *opt.log;
+      const BaseMotion<S>& b = plant->base();
+      const Vec3<double> a = plant->base_generator().acceleration_world(plant->now_s()).template cast<double>();
+      o << t_run << ',' << int(out.state) << ',' << int(out.mode) << ',' << e.norm() << ',' << e.x() << ',' << e.y()
+        << ',' << e.z() << ',' << est_e;
+      for (int i = 0; i < N; ++i) o << ',' << double(out.torque(i));
+      for (int i = 0; i < N; ++i) o << ',' << double(plant->q()(i)) / kDeg;
+      o << ',' << double(b.twist(0)) / kDeg << ',' << double(b.twist(1)) / kDeg << ',' << double(b.twist(2)) / kDeg << ','
+        << a.x() << ',' << a.y() << ',' << a.z() << ',' << int(out.saturated) << '\n';
+    }
+    plant->advance(dt_ns);
+    if (opt.progress && k % progress_every == 0) opt.progress(double(k) / double(total));
+  }
+  res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  res.realtime_factor = (sc.startup + sc.duration) / std::max(res.wall_seconds, 1e-9);
+  res.error = stats_of(err);
+  res.axis[0] = stats_of(ex);
+  res.axis[1] = stats_of(ey);
+  res.axis[2] = stats_of(ez);
+  res.estimate_error = stats_of(est);
+  const double n = double(std::max<std::size_t>(res.scored_ticks, 1));
+  for (int i = 0; i < N; ++i) {
+    res.torque_rms.push_back(std::sqrt(tau_sq[std::size_t(i)] / n));
+    res.torque_max.push_back(tau_max[std::size_t(i)]);
+  }
+  res.saturated_fraction = double(saturated) / n;
+  res.final_state = control::to_string(ctl->state());
+  res.final_reason = control::to_string(ctl->reason());
+
+  // Expectations.
+  auto fail = [&](const std::string& s) { res.expectation_failures.push_back(s); };
+  std::ostringstream m;
+  if (!res.active_at) fail("the loop never went active");
+  if (sc.expect.peak_error_deg && !(res.error.max <= *sc.expect.peak_error_deg))
+    fail("peak pointing error " + std::to_string(res.error.max) + " deg > expected " + std::to_string(*sc.expect.peak_error_deg));
+  if (sc.expect.rms_error_deg && !(res.error.rms <= *sc.expect.rms_error_deg))
+    fail("rms pointing error " + std::to_string(res.error.rms) + " deg > expected " + std::to_string(*sc.expect.rms_error_deg));
+  if (sc.expect.p99_error_deg && !(res.error.p99 <= *sc.expect.p99_error_deg))
+    fail("p99 pointing error " + std::to_string(res.error.p99) + " deg > expected " + std::to_string(*sc.expect.p99_error_deg));
+  if (sc.expect.faults) {
+    std::vector<std::string> seen;
+    for (const Event& ev : res.events)
+      if (ev.state == "fault" && std::find(seen.begin(), seen.end(), ev.reason) == seen.end()) seen.push_back(ev.reason);
+    for (const std::string& want : *sc.expect.faults)
+      if (std::find(seen.begin(), seen.end(), want) == seen.end()) fail("expected fault " + want + " did not occur");
+    for (const std::string& got : seen)
+      if (std::find(sc.expect.faults->begin(), sc.expect.faults->end(), got) == sc.expect.faults->end())
+        fail("unexpected fault " + got);
+  } else {
+    for (const Event& ev : res.events)
+      if (ev.state == "fault") {
+        fail("unexpected fault " + ev.reason + " at " + std::to_string(ev.t) + " s");
+        break;
+      }
+  }
+  if (sc.expect.final_state && res.final_state != *sc.expect.final_state)
+    fail("final state " + res.final_state + ", expected " + *sc.expect.final_state);
+  return res;
+}
+
+}  // namespace
+
+RunResult run_scenario(const Scenario& sc, const RunOptions& opt) {
+  const host::UrdfChain chain = host::load_urdf_file(sc.model, sc.tool);
+  const int n = chain.joints();
+  if (n == 3) return opt.use_float ? run<float, 3>(sc, chain, opt) : run<double, 3>(sc, chain, opt);
+  if (n == 2) return opt.use_float ? run<float, 2>(sc, chain, opt) : run<double, 2>(sc, chain, opt);
+  throw ScenarioError(sc.file + ": model " + sc.model + " has " + std::to_string(n) +
+                      " moving joints; the SIL runs 2- and 3-axis gimbals");
+}
+
+}  // namespace gimbal::sil

@@ -1,0 +1,134 @@
+// A SIL scenario: the model, rates, controller settings, vehicle motion, sensors, motors,
+// model mismatch, commands and faults over time, the seed, and what the run should achieve.
+// Read from TOML (docs/scenarios.md); every bad key is reported with the file, the line and why.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace gimbal::sil {
+
+/// A scenario file that cannot be used: what() is "FILE:LINE: key: reason".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A per-joint setting: one value for every joint or one per joint.
+struct PerJoint {
+  std::vector<double> values;  ///< size 1 (all joints) or N
+  double at(std::size_t i) const { return values.size() == 1 ? values[0] : values.at(i); }
+};
+
+struct ManeuverSpec {
+  std::string kind;  ///< yaw_rate_step, roll_swing, pitch_swing, linear_acceleration
+  double start = 0, duration = 0, ramp = 0.2;
+  double amplitude = 0;  ///< deg/s (yaw_rate_step), deg (swings), m/s^2 (linear_acceleration)
+  double frequency_hz = 0;
+  std::array<double, 3> direction{1, 0, 0};
+};
+
+struct CommandSpec {
+  double at = 0;
+  std::string action = "mode";  ///< mode, clear_fault, start, stop
+  std::string mode = "lock";    ///< lock, follow, fpv, rate, angle, recenter
+  double pan_dps = 0, tilt_dps = 0, roll_dps = 0;
+  std::optional<std::array<double, 4>> quaternion_wxyz;
+  std::optional<std::array<double, 3>> attitude_deg;  ///< roll, pitch, yaw (interface only)
+  std::string frame = "world";
+  bool follow_pitch = false;
+  std::string after = "lock";
+  int line = 0;  ///< where in the file (for messages)
+};
+
+struct FaultSpec {
+  std::string kind;  ///< imu_stop, joint_stop, motor_error
+  int joint = 1;     ///< 1-based, as people count joints
+  double start = 0, end = 0;
+  std::uint32_t code = 1;
+};
+
+struct Expectations {
+  std::optional<double> peak_error_deg, rms_error_deg, p99_error_deg;
+  std::optional<std::vector<std::string>> faults;  ///< reasons that must occur (and no others)
+  std::optional<std::string> final_state;
+};
+
+struct Scenario {
+  std::string file;  ///< where it was read from
+  std::string name;
+  std::string model;  ///< URDF path, resolved against the scenario's directory
+  std::string tool;
+  double duration = 10;  ///< scored run [s]
+  double startup = 3;    ///< at rest before the run: calibration and activation [s]
+  std::uint64_t seed = 1;
+  std::array<double, 3> initial_joints_deg{0, 0, 0};  ///< start of the rest-pose search
+
+  double control_hz = 1000, plant_hz = 8000;
+
+  // [controller]
+  std::string rate_law = "computed_torque", pose_law = "tool";
+  double rate_natural_frequency_hz = 30, rate_damping = 0.8, pose_bandwidth_hz = 6;
+  PerJoint torque_limit{{1.5}};
+  bool angular_accel_feedforward = true;
+  std::string fault_action = "torque_off";
+  bool auto_recover = false;
+  double recovery_time = 0.5, imu_timeout = 0.005, joint_timeout = 0.005;
+  double runaway_error_deg = 20, runaway_time = 0.3;
+  // [controller.estimator]
+  double crossover_hz = 0.1, bias_crossover_hz = 0.02, accel_gate = 0.05, rate_gate = 1.0, calibration = 2.0;
+  double base_accel_filter_hz = 30, base_angular_accel_filter_hz = 40;
+  // [controller.setpoint]
+  double max_rate_dps = 170, max_acceleration_dps2 = 1700, follow_deadband_deg = 2, follow_time_constant = 0.5,
+         fpv_time_constant = 0.15;
+
+  // [mismatch]
+  double mismatch_inertia = 0.2, mismatch_mass = 0, mismatch_com = 0;
+
+  // [base]
+  std::array<double, 3> attitude_deg{0, 0, 0};  ///< roll, pitch, yaw of the vehicle at rest
+  double spinup = 0.5;                          ///< vibration and gusts ramp in over this, ending at startup
+  std::array<double, 3> vibration_angular_rms_dps{0, 0, 0}, vibration_linear_rms{0, 0, 0};
+  std::array<double, 2> vibration_band_hz{80, 200};
+  int vibration_tones = 24;
+  std::array<double, 3> gust_angle_rms_deg{0, 0, 0}, gust_linear_rms{0, 0, 0};
+  std::array<double, 2> gust_band_hz{0.2, 3};
+  std::vector<ManeuverSpec> maneuvers;
+
+  // [imu]
+  double imu_rate_hz = 1000, imu_latency_ms = 0;
+  double gyro_noise_density_dps = 0.0028, gyro_bias_sigma_dps = 0.5, gyro_bias_walk_dps = 0;
+  double accel_noise_density_ug = 70, accel_bias_sigma = 0.02;
+  bool quantise = true;
+  // [encoder]
+  std::uint32_t counts_per_rev = 16384;
+  std::string encoder_velocity = "difference";
+  // [motor]
+  PerJoint motor_torque_limit{{0}}, motor_bandwidth_hz{{0}}, motor_viscous{{0}}, motor_coulomb{{0}},
+      motor_cogging{{0}};
+  int cogging_cycles = 42;
+
+  // [autopilot]: the flight controller's view of the vehicle, sent to the gimbal (MAVLink or
+  // DroneCAN in the field): its acceleration lets the estimator discount turns and gusts.
+  bool autopilot = false;
+  double autopilot_rate_hz = 50, autopilot_latency_ms = 20;
+  double autopilot_acceleration_noise = 0.05;  ///< rms per axis [m/s^2]
+  bool autopilot_rate = false;                 ///< send the body rate too (latency makes our own eq-102 estimate better)
+  double autopilot_rate_noise_dps = 0.1;
+
+  std::vector<CommandSpec> commands;
+  std::vector<FaultSpec> faults;
+  double settle_tolerance_deg = 0.2;
+  Expectations expect;
+};
+
+/// Reads and checks a scenario file. Throws ScenarioError naming the file, line, key and reason.
+Scenario load_scenario(const std::string& path);
+/// The same from TOML text (file is used in messages and to resolve the model path).
+Scenario parse_scenario(const std::string& text, const std::string& file);
+
+}  // namespace gimbal::sil

@@ -1,0 +1,229 @@
+// Attitude estimator (complementary filter on SO(3)) and base estimator (eq 100-102).
+#include "control/estimator.hpp"
+#include "../core/random_model.hpp"
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using namespace gimbal;
+using namespace gimbal::control;
+using gimbal::test::Rng;
+
+template <typename S> class EstimatorTest : public ::testing::Test {};
+using Scalars = ::testing::Types<float, double>;
+TYPED_TEST_SUITE(EstimatorTest, Scalars, gimbal::test::ScalarNames);
+
+constexpr std::int64_t kMs = 1'000'000;
+
+/// Tolerance per scalar: (float, double).
+template <typename S> constexpr double pick(double f, double d) { return std::is_same_v<S, float> ? f : d; }
+
+template <typename S> hal::ImuSample<S> sample(const Mat3<double>& R, const Vec3<double>& w, std::int64_t t,
+                                               const Vec3<double>& bias = Vec3<double>::Zero(),
+                                               const Vec3<double>& accel_world = Vec3<double>::Zero()) {
+  hal::ImuSample<S> s;
+  s.gyro = (w + bias).cast<S>();
+  s.accel = (R.transpose() * (accel_world + Vec3<double>(0, 0, 9.81))).cast<S>();
+  s.timestamp_ns = t;
+  s.valid = true;
+  return s;
+}
+
+template <typename S> double tilt_error(const Mat3<S>& est, const Mat3<double>& truth) {
+  // Angle between the estimated and the true "up" in the tool frame.
+  const Vec3<double> a = est.template cast<double>().row(2).transpose(), b = truth.row(2).transpose();
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+template <typename S> double angle_between(const Mat3<S>& a, const Mat3<double>& b) {
+  return so3::log<double>(Mat3<double>(a.template cast<double>().transpose() * b)).norm();
+}
+
+TYPED_TEST(EstimatorTest, CalibratesBiasAndLevelsAtRest) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.5);
+  est.configure(cfg);
+  const Mat3<double> R = so3::exp<double>(Vec3<double>(0.2, -0.15, 0.7));
+  const Vec3<double> bias(0.01, -0.02, 0.005);
+  std::int64_t t = 0;
+  for (; !est.ready() && t < 2000 * kMs; t += kMs) est.update(sample<S>(R, Vec3<double>::Zero(), t, bias));
+  ASSERT_TRUE(est.ready());
+  EXPECT_NEAR(double(t) * 1e-9, 0.5, 0.002);
+  EXPECT_LT((est.bias().template cast<double>() - bias).norm(), pick<S>(1e-6, 1e-12));
+  EXPECT_LT(tilt_error<S>(est.orientation(), R), pick<S>(1e-5, 1e-12));
+}
+
+TYPED_TEST(EstimatorTest, CalibrationRestartsWhenMoved) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.5);
+  est.configure(cfg);
+  const Mat3<double> I = Mat3<double>::Identity();
+  std::int64_t t = 0;
+  for (; t < 300 * kMs; t += kMs) est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  est.update(sample<S>(I, Vec3<double>(0.3, 0, 0), t));  // a bump
+  t += kMs;
+  for (; t < 700 * kMs; t += kMs) est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  EXPECT_FALSE(est.ready());
+  EXPECT_EQ(est.calibration_restarts(), 1u);
+  for (; t < 900 * kMs; t += kMs) est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  EXPECT_TRUE(est.ready());
+}
+
+TYPED_TEST(EstimatorTest, TracksRotationByGyro) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  est.configure(cfg);
+  // A turn about a fixed axis whose rate ramps up smoothly (smoothstep over 0.2 s) to 0.6 rad/s:
+  // the true attitude is exp(axis theta(t)) with theta in closed form.
+  const Vec3<double> axis = Vec3<double>(0.3, -0.2, 0.5).normalized();
+  const double W = 0.6, T = 0.2;
+  auto theta = [&](double t) {  // integral of W s(t/T), s = 3x^2 - 2x^3
+    if (t >= T) return W * (T / 2 + (t - T));
+    const double x = t / T;
+    return W * T * (x * x * x - x * x * x * x / 2);
+  };
+  auto rate = [&](double t) {
+    if (t >= T) return W;
+    const double x = t / T;
+    return W * (3 * x * x - 2 * x * x * x);
+  };
+  std::int64_t t = 0;
+  est.update(sample<S>(Mat3<double>::Identity(), Vec3<double>::Zero(), t));
+  ASSERT_TRUE(est.ready());
+  double worst = 0;
+  for (int k = 1; k <= 2000; ++k) {
+    t += kMs;
+    const double ts = double(t) * 1e-9;
+    const Mat3<double> R = so3::exp<double>(Vec3<double>(axis * theta(ts)));
+    est.update(sample<S>(R, axis * rate(ts), t));
+    worst = std::max(worst, angle_between<S>(est.orientation(), R));
+  }
+  // Trapezoidal integration of the gyro: O(dt^2) per unit time; the accelerometer agrees.
+  EXPECT_LT(worst, pick<S>(2e-4, 2e-6));
+}
+
+TYPED_TEST(EstimatorTest, AccelerometerCorrectsTiltAtTheCrossover) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  cfg.bias_crossover_hz = S(0);
+  cfg.crossover_hz = S(0.5);
+  est.configure(cfg);
+  const Mat3<double> I = Mat3<double>::Identity();
+  std::int64_t t = 0;
+  est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  // The truth tilts by 0.04 rad instantly (the gyro misses it, e.g. a bias transient).
+  const Mat3<double> R = so3::exp<double>(Vec3<double>(0.04, 0, 0));
+  const double e0 = tilt_error<S>(est.orientation(), R);
+  const double kp = 2 * 3.14159265358979 * 0.5;
+  for (int k = 1; k <= 1000; ++k) est.update(sample<S>(R, Vec3<double>::Zero(), t += kMs));
+  // First-order decay with rate kP = 2 pi f_c.
+  EXPECT_NEAR(tilt_error<S>(est.orientation(), R), e0 * std::exp(-kp * 1.0), 2e-4);
+}
+
+TYPED_TEST(EstimatorTest, IgnoresTheAccelerometerInTurns) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  cfg.crossover_hz = S(1);
+  est.configure(cfg);
+  const Mat3<double> I = Mat3<double>::Identity();
+  std::int64_t t = 0;
+  est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  // Coordinated turn: 4 m/s^2 lateral, the specific force tilts by 22 deg, |f| = 1.08 g.
+  for (int k = 1; k <= 2000; ++k)
+    est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), Vec3<double>(0, 4.0, 0)));
+  EXPECT_FALSE(est.accel_used());
+  EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-6);
+  // Positive control: with the gate wide open the turn drags the estimate.
+  cfg.accel_gate = S(0.5);
+  est.configure(cfg);
+  est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+  for (int k = 1; k <= 2000; ++k)
+    est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), Vec3<double>(0, 4.0, 0)));
+  EXPECT_GT(tilt_error<S>(est.orientation(), I), 0.1);
+  // With the turn's acceleration supplied (autopilot), the gate passes and the tilt holds.
+  est.configure(cfg);
+  est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+  for (int k = 1; k <= 2000; ++k)
+    est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), Vec3<double>(0, 4.0, 0)),
+               Vec3<S>(S(0), S(4.0), S(0)));
+  EXPECT_TRUE(est.accel_used());
+  EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-5);
+}
+
+TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.1);
+  cfg.crossover_hz = S(0.5);
+  cfg.bias_crossover_hz = S(0.2);
+  est.configure(cfg);
+  const Mat3<double> I = Mat3<double>::Identity();
+  std::int64_t t = 0;
+  while (!est.ready()) est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+  const Vec3<double> bias(0.004, -0.003, 0);  // tilt axes only: yaw bias is unobservable here
+  for (int k = 0; k < 30000; ++k) est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, bias));
+  EXPECT_LT((est.bias().template cast<double>() - bias).norm(), 1e-5);
+  EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-5);
+}
+
+TYPED_TEST(EstimatorTest, RejectsNonFiniteAndStaleSamples) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  est.configure(cfg);
+  const Mat3<double> I = Mat3<double>::Identity();
+  est.update(sample<S>(I, Vec3<double>::Zero(), 10 * kMs));
+  const Mat3<S> before = est.orientation();
+  hal::ImuSample<S> bad = sample<S>(I, Vec3<double>(1, 1, 1), 11 * kMs);
+  bad.gyro.x() = std::numeric_limits<S>::quiet_NaN();
+  est.update(bad);
+  hal::ImuSample<S> inf = sample<S>(I, Vec3<double>(1, 1, 1), 12 * kMs);
+  inf.accel.z() = std::numeric_limits<S>::infinity();
+  est.update(inf);
+  est.update(sample<S>(I, Vec3<double>(1, 1, 1), 10 * kMs));  // repeated timestamp
+  est.update(sample<S>(I, Vec3<double>(1, 1, 1), 5 * kMs));   // from the past
+  EXPECT_EQ(est.orientation(), before);
+  EXPECT_TRUE(est.orientation().allFinite());
+}
+
+// Eq 102 solved for the base rate: omega_0 = R_0t (omega_t - J_omega qd). The tool rate is
+// made by tool_twist (the body Jacobian's adjoint form), an independent path.
+TYPED_TEST(EstimatorTest, BaseRateFromToolRateAndJoints) {
+  using S = TypeParam;
+  Rng rng(17);
+  const Model<S, 3> m = test::random_model<3>(rng).template cast<S>();
+  Data<S, 3> d;
+  BaseEstimator<S> base;
+  base.configure(EstimatorConfig<S>{}, S(1000));
+  for (int trial = 0; trial < 20; ++trial) {
+    const VecN<S, 3> q = rng.vec<3>(-3, 3).template cast<S>(), qd = rng.vec<3>(-2, 2).template cast<S>();
+    const Vec3<S> w0 = rng.vec3(-1, 1).template cast<S>();
+    forward_kinematics<S, 3>(m, d, q);
+    body_jacobian<S, 3>(m, d);
+    Vec6<S> V0;
+    V0 << w0, Vec3<S>::Zero();
+    const Vec3<S> wt = tool_twist<S, 3>(d, V0, qd).template head<3>();
+    const Mat3<S> R0 = rng.rotation().template cast<S>();
+    const Mat3<S> Rt = R0 * d.tool.R;
+    base.reset();
+    base.template update<3>(d.tool, Mat3N<S, 3>(d.body_jacobian.template topRows<3>()), qd, Rt, wt,
+                            Vec3<S>(Rt.transpose() * Vec3<S>(S(0), S(0), S(9.81))), nullptr);
+    EXPECT_LT((base.motion().twist.template head<3>() - w0).norm(), S(pick<S>(1e-5, 1e-13)));
+    EXPECT_LT((base.motion().pose.R - R0).cwiseAbs().maxCoeff(), S(pick<S>(1e-5, 1e-13)));
+  }
+}
+
+}  // namespace

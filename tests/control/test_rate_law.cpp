@@ -1,0 +1,199 @@
+// The rate loop (eq 102-112): the computed torque makes the tool's angular acceleration equal
+// the commanded one, checked against forward dynamics and finite differences of the tool
+// rate (independent of the law's own kinematics); the singularity-robust inverse; anti-windup;
+// the PID-only baseline.
+#include "control/rate_law.hpp"
+#include "../core/random_model.hpp"
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using namespace gimbal;
+using namespace gimbal::control;
+using gimbal::test::Case;
+using gimbal::test::Rng;
+
+template <typename T> class RateLawTest : public ::testing::Test {};
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 6>>;
+TYPED_TEST_SUITE(RateLawTest, Cases, gimbal::test::CaseNames);
+
+// Tool body rate omega_t(q, qd, omega_0) = R_0t(q)^T omega_0 + (J^b qd)_omega (eq 102), by the
+// product of joint exponentials in the seed's frames (home and screw), not the law's code.
+template <int N>
+Vec3<double> tool_rate(const Model<double, N>& m, const VecN<double, N>& q, const VecN<double, N>& qd,
+                       const Vec3<double>& w0) {
+  // Orientation R_0t and the tool rate by composing each joint's rotation: w_{i} = R^T (w_{i-1}) + xi qd.
+  Mat3<double> R = Mat3<double>::Identity();
+  Vec3<double> w = w0;  // in the current frame
+  for (int i = 0; i < N; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const Vec3<double> xi = m.screw.col(i).template head<3>();
+    const Mat3<double> Ri = m.home[k].R * so3::exp<double>(Vec3<double>(xi * q(i)));
+    w = Ri.transpose() * w + xi * qd(i);
+    R = R * Ri;
+  }
+  return m.tool.R.transpose() * w;
+}
+
+TYPED_TEST(RateLawTest, ComputedTorqueGivesTheCommandedToolAcceleration) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(71 + N);
+  const double tol = std::is_same_v<S, float> ? 2e-3 : 1e-8;
+  double worst = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Model<double, N> md = test::through<S, N>(test::random_model<N>(rng));
+    const Model<S, N> m = md.template cast<S>();
+    test::State<double, N> st = test::through<S, N>(test::random_state<N>(rng));
+    st.base.twist.template tail<3>().setZero();  // v = 0: the estimator's convention
+    ControllerConfig<S, N> c;
+    c.torque_limit.setConstant(S(1e6));
+    c.jacobian_threshold = S(0);  // exact inverse (rank checked below)
+    Data<S, N> data;
+    RateController<S, N> law;
+    law.configure(c, m, data);
+    const Vec3<S> wc = rng.vec3(-1, 1).cast<S>(), wcd = rng.vec3(-5, 5).cast<S>(), wt = rng.vec3(-1, 1).cast<S>();
+    const BaseMotion<S> base{st.base.pose.template cast<S>(), st.base.twist.template cast<S>(),
+                             st.base.twist_dot.template cast<S>()};
+    const RateOutput<S, N>& out = law.compute(m, data, base, st.q.template cast<S>(), st.qd.template cast<S>(), wc, wcd, wt);
+    if (out.manipulability < S(0.2)) continue;  // too close to singular for an exact check
+    // The plant's answer to that torque: forward dynamics in double.
+    Data<double, N> dd;
+    const VecN<double, N> qdd =
+        forward_dynamics<double, N>(md, dd, st.base, st.q, st.qd, out.unlimited.template cast<double>());
+    // omega_t-dot by central differences along q + qd h + qdd h^2/2, qd + qdd h, w0 + w0dot h.
+    const double h = 1e-4;  // fourth-order stencil: truncation ~h^4, round-off ~1e-16 / h
+    const Vec3<double> w0 = st.base.twist.template head<3>(), w0d = st.base.twist_dot.template head<3>();
+    auto rate_at = [&](double t) {
+      const VecN<double, N> q = st.q + st.qd * t + qdd * (t * t / 2), qd = st.qd + qdd * t;
+      return tool_rate<N>(md, q, qd, w0 + w0d * t);
+    };
+    const Vec3<double> achieved =
+        (8.0 * (rate_at(h) - rate_at(-h)) - (rate_at(2 * h) - rate_at(-2 * h))) / (12 * h);
+    const ControllerConfig<S, N>& cc = c;
+    const Gains<S> g = gains_from_bandwidth<S>(cc.tuning);
+    const Vec3<double> e = (wc - wt).template cast<double>();
+    const Vec3<double> nu = double(g.kp) * e + double(g.ki) * e * (1.0 / double(c.rate_hz)) + wcd.template cast<double>();
+    if constexpr (N >= 3) {
+      const double err = (achieved - nu).norm() / std::max(1.0, nu.norm());
+      worst = std::max(worst, err);
+      EXPECT_LT(err, tol) << "trial " << trial << " achieved " << achieved.transpose() << " wanted " << nu.transpose();
+    }
+  }
+  this->RecordProperty("worst_relative_error", std::to_string(worst));
+}
+
+TYPED_TEST(RateLawTest, DampedInverseIsExactAwayFromSingularitiesAndBoundedAtThem) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(5);
+  const S lambda = S(0.05), w0 = S(0.15);
+  for (int trial = 0; trial < 50; ++trial) {
+    Mat3N<S, N> J = Mat3N<S, N>::Zero();
+    for (int i = 0; i < N; ++i) J.col(i) = rng.unit3().cast<S>();
+    Eigen::Matrix<S, N, 3> Ji;
+    const S w = damped_inverse<S, N>(J, lambda, w0, Ji);
+    if (w > w0) {
+      // Full row rank and undamped: J J# = I (exact right inverse).
+      EXPECT_LT((J * Ji - Mat3<S>::Identity()).cwiseAbs().maxCoeff(), S(std::is_same_v<S, float> ? 1e-4 : 1e-10));
+    }
+    // Make it singular: column 1 parallel to column 0 (N = 3: two axes aligned, gimbal lock).
+    J.col(1) = J.col(0);
+    if constexpr (N == 3) {
+      const S ws = damped_inverse<S, N>(J, lambda, w0, Ji);
+      EXPECT_LT(ws, S(1e-3));
+      ASSERT_TRUE(Ji.allFinite());
+      // ||(J^T J + l^2)^-1 J^T|| <= 1 / (2 l) for the singular values of J.
+      Eigen::JacobiSVD<Eigen::Matrix<double, N, 3>> svd(Ji.template cast<double>());
+      EXPECT_LE(svd.singularValues()(0), 1.0 / (2.0 * double(lambda)) * (1 + 1e-4));
+    }
+  }
+}
+
+TYPED_TEST(RateLawTest, DampedInverseIsContinuousAtTheThreshold) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  if constexpr (N == 3) {
+    // Columns e_x, e_y and (cos a, 0, sin a): w = |sin a|; sweep a through w = w0.
+    const S w0 = S(0.15);
+    Eigen::Matrix<S, N, 3> prev = Eigen::Matrix<S, N, 3>::Zero();
+    bool first = true;
+    for (double a = 0.10; a < 0.20; a += 1e-4) {
+      Mat3N<S, N> J;
+      J.col(0) = Vec3<S>::UnitX();
+      J.col(1) = Vec3<S>::UnitY();
+      J.col(2) = Vec3<S>(S(std::cos(a)), S(0), S(std::sin(a)));
+      Eigen::Matrix<S, N, 3> Ji;
+      damped_inverse<S, N>(J, S(0.05), w0, Ji);
+      if (!first) {
+        EXPECT_LT((Ji - prev).cwiseAbs().maxCoeff(), S(0.05)) << "jump at a = " << a;
+      }
+      prev = Ji;
+      first = false;
+    }
+  }
+}
+
+TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(9);
+  const Model<S, N> m = test::random_model<N>(rng).template cast<S>();
+  ControllerConfig<S, N> c;
+  c.torque_limit.setConstant(S(0.01));
+  Data<S, N> data;
+  RateController<S, N> law;
+  law.configure(c, m, data);
+  const VecN<S, N> q = VecN<S, N>::Constant(S(0.3)), qd = VecN<S, N>::Zero();
+  const BaseMotion<S> base{};
+  // A large persistent error saturates the torque: the integrator must not grow.
+  for (int k = 0; k < 2000; ++k)
+    law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero());
+  EXPECT_TRUE(law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero()).saturated);
+  EXPECT_LT(law.integral().norm(), S(1e-6)) << "integral " << law.integral().transpose();
+  // Positive control: without saturation it integrates.
+  c.torque_limit.setConstant(S(1e6));
+  law.configure(c, m, data);
+  for (int k = 0; k < 10; ++k)
+    law.compute(m, data, base, q, qd, Vec3<S>(S(0.2), S(-0.1), S(0.1)), Vec3<S>::Zero(), Vec3<S>::Zero());
+  EXPECT_NEAR(double(law.integral().x()), 10 * 0.2 / 1000.0, 1e-6);
+}
+
+TYPED_TEST(RateLawTest, PidOnlyBaselineHasNoModelFeedForward) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(13);
+  const Model<S, N> m = test::random_model<N>(rng).template cast<S>();
+  ControllerConfig<S, N> c;
+  c.rate_law = RateLaw::pid_only;
+  c.torque_limit.setConstant(S(1e6));
+  Data<S, N> data;
+  RateController<S, N> law;
+  law.configure(c, m, data);
+  const VecN<S, N> q = rng.vec<N>(-1, 1).template cast<S>(), qd = rng.vec<N>(-1, 1).template cast<S>();
+  BaseMotion<S> base{};
+  base.twist_dot(5) = S(3);  // a base acceleration the computed torque would compensate
+  // Zero error: no torque at all (the computed-torque law would output the gravity and bias torque).
+  const VecN<S, N> t0 = law.compute(m, data, base, q, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
+  EXPECT_EQ(t0.norm(), S(0));
+  // With an error: tau = diag(M(0)) J# (Kp e + Ki e dt), computed here independently.
+  law.reset();
+  const Vec3<S> e(S(0.1), S(-0.2), S(0.05));
+  const VecN<S, N> t = law.compute(m, data, base, q, qd, e, Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
+  Data<double, N> dd;
+  const Model<double, N> md = m.template cast<double>();
+  const VecN<double, N> Mdiag = mass_matrix<double, N>(md, dd, VecN<double, N>::Zero()).diagonal();
+  forward_kinematics<double, N>(md, dd, q.template cast<double>());
+  body_jacobian<double, N>(md, dd);
+  const Mat3N<double, N> J = dd.body_jacobian.template topRows<3>();
+  Eigen::Matrix<double, N, 3> Ji;
+  damped_inverse<double, N>(J, double(c.jacobian_damping), double(c.jacobian_threshold), Ji);
+  const Gains<double> g = gains_from_bandwidth<double>(Tuning<double>{double(c.tuning.rate_natural_frequency_hz),
+                                                                   double(c.tuning.rate_damping),
+                                                                   double(c.tuning.pose_bandwidth_hz)});
+  const VecN<double, N> expect = Mdiag.cwiseProduct(Ji * (e.template cast<double>() * (g.kp + g.ki / 1000.0)));
+  EXPECT_LT((t.template cast<double>() - expect).norm(), (std::is_same_v<S, float> ? 1e-4 : 1e-12) * (1 + expect.norm()));
+}
+
+}  // namespace
