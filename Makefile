@@ -1,7 +1,7 @@
 # Thin wrapper over the CMake presets. `make test` is the one test command.
 JOBS ?= $(shell nproc)
 
-.PHONY: all deps build test test-release test-asan bench clean
+.PHONY: all deps build test test-release test-asan bench sim clean
 
 all: build
 
@@ -28,6 +28,17 @@ test-asan:
 # Google Benchmark: this core against KDL and MuJoCo in the same run (docs/performance.md).
 bench: build
 	./build/release/tests/benchmarks/bench_dynamics --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+	./build/release/tests/benchmarks/bench_control --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+# The demo: the manoeuvre scenario with computed torque and the PID-only baseline, the summary
+# tables, and the plot (build/sim/manoeuvre.png; the baseline's next to it).
+SCENARIO ?= sim/scenarios/manoeuvre.toml
+sim: deps
+	cmake --preset release
+	cmake --build --preset release -j $(JOBS) --target gimbal
+	mkdir -p build/sim
+	./build/release/sim/cli/gimbal sim --scenario $(SCENARIO) --compare --plot build/sim/$(notdir $(basename $(SCENARIO))).png --log build/sim/$(notdir $(basename $(SCENARIO))).csv; \
+	  status=$$?; echo "plot: build/sim/$(notdir $(basename $(SCENARIO))).png"; [ $$status -le 1 ]
 
 clean:
 	rm -rf build

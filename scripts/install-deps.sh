@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   liburdfdom-dev libconsole-bridge-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libmujoco-dev libqhull-dev liborocos-kdl-dev
+  gnuplot-nox
 )
 
 missing=()

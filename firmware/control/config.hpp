@@ -50,10 +50,12 @@ template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
 template <typename S> struct EstimatorConfig {
   S crossover_hz = S(0.1);         ///< complementary-filter crossover (accelerometer vs gyro)
   S bias_crossover_hz = S(0.02);   ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
+  S accel_filter_hz = S(5);        ///< second-order low-pass of the accelerometer (rotor vibration) before use
   S accel_gate = S(0.05);          ///< use the accelerometer only when | |a| - g | / g below this
   S rate_gate = S(1.0);            ///< ... and the tool rate below this [rad/s]
   S calibration_s = S(2.0);        ///< start-up levelling and gyro calibration at rest [s]
   S rest_rate = S(0.02);           ///< max |gyro - mean| during calibration for "at rest" [rad/s]
+  S heading_crossover_hz = S(0.02); ///< yaw slaved to the autopilot's heading at this crossover (when it sends attitude)
   S base_accel_filter_hz = S(30);  ///< low-pass of the base linear acceleration estimate
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
   S gravity = S(9.81);             ///< |g| [m/s^2]
@@ -98,6 +100,9 @@ template <typename S, int N> struct ControllerConfig {
   S jacobian_threshold = S(0.15);    ///< ... applied when sqrt(det(J J^T)) falls below this
   S null_space_damping = S(5.0);     ///< N > 3: joint-rate damping in the null space of J_omega [1/s]
   bool angular_accel_feedforward = true;  ///< use the reference's omega-dot (the seed assumes it zero)
+  /// On the first activation, go to the joints' zero pose (camera level and forward, what a
+  /// gimbal does at power-up) and lock there; else lock where the camera hangs.
+  bool recenter_on_start = true;
   /// The autopilot's vehicle state is ignored once older than this (it stopped sending).
   std::int64_t vehicle_timeout_ns = 500'000'000;
   EstimatorConfig<S> estimator{};
@@ -133,6 +138,8 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (bad(e.bias_crossover_hz) || e.bias_crossover_hz < S(0) || e.bias_crossover_hz > e.crossover_hz)
     return "estimator.bias_crossover_hz: must be in [0, crossover_hz]";
   if (bad(e.accel_gate) || e.accel_gate <= S(0)) return "estimator.accel_gate: must be positive";
+  if (bad(e.accel_filter_hz) || e.accel_filter_hz <= S(0) || e.accel_filter_hz > c.rate_hz / S(4))
+    return "estimator.accel_filter_hz: must be positive and at most rate_hz / 4";
   if (bad(e.rate_gate) || e.rate_gate <= S(0)) return "estimator.rate_gate: must be positive";
   if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
   if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";

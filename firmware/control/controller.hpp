@@ -60,6 +60,8 @@ template <typename S, int N> class Controller {
     home_tool_ = forward_kinematics<S, N>(model_, data_, VecN<S, N>::Zero()).R;  // R_{0t}(0)
     state_ = hal::Lifecycle::inactive;
     reason_ = FaultReason::none;
+    activated_once_ = false;
+    heading_aligned_ = false;
     configured_ = true;
     return nullptr;
   }
@@ -127,6 +129,19 @@ template <typename S, int N> class Controller {
     const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
     base_.template update<N>(data_.tool, J, qd_, estimator_.orientation(), estimator_.rate(), accel_,
                              vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
+    // The autopilot's attitude, when it sends one, defines the world's heading: aligned at once
+    // before the first activation, then followed slowly (the gyro holds yaw in between).
+    if (vehicle != nullptr && estimator_.ready() && vehicle->quaternion_wxyz.allFinite() &&
+        vehicle->quaternion_wxyz.norm() > S(0.5)) {
+      const Mat3<S> Rv = so3::from_quaternion_wxyz<S>(Vec4<S>(vehicle->quaternion_wxyz.normalized()));
+      const Mat3<S> Rref = Rv * data_.tool.R;
+      if (!heading_aligned_ && !activated_once_) {
+        estimator_.align_heading(Rref, S(1));
+        heading_aligned_ = true;
+      } else if (heading_aligned_) {
+        estimator_.align_heading(Rref, S(6.283185307179586) * config_.estimator.heading_crossover_hz * dt_);
+      }
+    }
     const Mat3<S> R0 = base_.motion().pose.R;
     const Mat3<S> R_home = R0 * home_tool_;
 
@@ -196,6 +211,13 @@ template <typename S, int N> class Controller {
  private:
   void activate(const Mat3<S>& R0) {
     setpoint_.reset(estimator_.orientation(), R0);
+    if (!activated_once_ && config_.recenter_on_start) {
+      Command<S> c;
+      c.mode = Mode::recenter;
+      c.after_recenter = Mode::lock;
+      setpoint_.command(c);
+    }
+    activated_once_ = true;
     pose_.reset();
     rate_.reset();
     supervisor_.reset_runaway();
@@ -252,7 +274,8 @@ template <typename S, int N> class Controller {
   hal::Lifecycle state_ = hal::Lifecycle::inactive;
   FaultReason reason_ = FaultReason::none;
   hal::TimeNs clear_since_ = -1, last_now_ = 0;
-  bool configured_ = false, start_requested_ = false, clear_requested_ = false;
+  bool configured_ = false, start_requested_ = false, clear_requested_ = false, activated_once_ = false,
+       heading_aligned_ = false;
 };
 
 }  // namespace gimbal::control

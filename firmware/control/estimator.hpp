@@ -26,6 +26,7 @@ template <typename S> class AttitudeEstimator {
     const S two_pi = S(6.283185307179586);
     kp_ = two_pi * config.crossover_hz;
     ki_ = (two_pi * config.bias_crossover_hz) * (two_pi * config.bias_crossover_hz);
+    af_ = two_pi * config.accel_filter_hz;
     reset();
   }
 
@@ -59,13 +60,39 @@ template <typename S> class AttitudeEstimator {
     const Vec3<S> w = sample.gyro - bias_;
     const Vec3<S> w_prev = rate_;
     rate_ = w;
-    if (!(dt > S(0)) || dt > config_.max_dt) return;  // a gap: do not integrate across it
+    if (!(dt > S(0)) || dt > config_.max_dt) {
+      // A gap (IMU outage): do not integrate across it; re-level from this sample (the smallest
+      // rotation that makes the estimate's up the measured one: tilt restored, heading kept).
+      const Vec3<S> a = sample.accel - accel_compensation;
+      if (a.norm() > S(0.5) * config_.gravity) {
+        const Vec3<S> u_pred = R_.row(2).transpose();
+        R_ = R_ * rotation_between<S>(Vec3<S>(a / a.norm()), u_pred);
+        orthonormalize<S>(R_);
+      }
+      accel_f_ = R_ * (sample.accel - accel_compensation);
+      accel_rate_.setZero();
+      accel_norm_fast_ = accel_f_.norm();
+      return;
+    }
     // Propagate with the gyro (trapezoid over the sample interval: second order, no half-sample
     // lag), then correct with the accelerometer sample of the same instant.
     R_ = R_ * so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt)));
-    const Vec3<S> f = sample.accel - accel_compensation;
+    // Second-order low-pass (critically damped, semi-implicit) of the compensated specific force,
+    // in the world frame so that turning the camera adds no lag: rotor vibration must not
+    // reach the tilt correction.
+    const Vec3<S> f_raw = R_ * (sample.accel - accel_compensation);
+    const S h = dt < S(0.5) / af_ ? dt : S(0.5) / af_;
+    accel_rate_ += h * (af_ * af_ * (f_raw - accel_f_) - S(2) * af_ * accel_rate_);
+    accel_f_ += h * accel_rate_;
+    const Vec3<S> f = R_.transpose() * accel_f_;
     const S n = f.norm();
-    accel_used_ = std::abs(n - config_.gravity) < config_.accel_gate * config_.gravity && w.norm() < config_.rate_gate;
+    // The gate also watches a faster (first-order, 2x the cut-off) magnitude, so that it closes
+    // before the slower direction filter has swung toward a turn's specific force.
+    const S k_fast = S(2) * af_ * dt / (S(1) + S(2) * af_ * dt);
+    accel_norm_fast_ += k_fast * (f_raw.norm() - accel_norm_fast_);
+    const S gate = config_.accel_gate * config_.gravity;
+    accel_used_ = std::abs(n - config_.gravity) < gate && std::abs(accel_norm_fast_ - config_.gravity) < gate &&
+                  w.norm() < config_.rate_gate;
     if (accel_used_) {
       const Vec3<S> u_meas = f / n;
       const Vec3<S> u_pred = R_.row(2).transpose();
@@ -76,12 +103,16 @@ template <typename S> class AttitudeEstimator {
     orthonormalize<S>(R_);
   }
 
-  /// Rotates the estimate about the world vertical so that its heading matches R_ref's
-  /// (used when the autopilot supplies the vehicle attitude), leaving tilt untouched.
-  void set_heading_from(const Mat3<S>& R_ref_tool) {
-    const S yaw_est = heading_of(R_), yaw_ref = heading_of(R_ref_tool);
-    const S d = yaw_ref - yaw_est;
-    R_ = so3::exp<S>(Vec3<S>(S(0), S(0), d)) * R_;
+  /// Turns the estimate about the world vertical by fraction k (1: at once) of the heading
+  /// difference to R_ref_tool (the tool's orientation implied by the autopilot's attitude and
+  /// the joints), leaving tilt untouched: the estimator's world frame becomes the autopilot's.
+  void align_heading(const Mat3<S>& R_ref_tool, S k) {
+    const S pi = S(3.14159265358979323846), two_pi = S(6.283185307179586);
+    S d = heading_of(R_ref_tool) - heading_of(R_);
+    while (d > pi) d -= two_pi;
+    while (d < -pi) d += two_pi;
+    R_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * R_;
+    accel_f_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * accel_f_;  // the filter state is in the world frame
   }
 
   Phase phase() const { return phase_; }
@@ -136,11 +167,16 @@ template <typename S> class AttitudeEstimator {
       R_ = rotation_between<S>(Vec3<S>(a / a.norm()), Vec3<S>::UnitZ());
     }
     rate_.setZero();
+    accel_f_ = R_ * a;  // world frame
+    accel_rate_.setZero();
+    accel_norm_fast_ = a.norm();
     phase_ = Phase::running;
   }
 
   EstimatorConfig<S> config_{};
-  S kp_ = S(0), ki_ = S(0);
+  S kp_ = S(0), ki_ = S(0), af_ = S(31.4);
+  Vec3<S> accel_f_ = Vec3<S>::Zero(), accel_rate_ = Vec3<S>::Zero();
+  S accel_norm_fast_ = S(0);
   Phase phase_ = Phase::calibrating;
   Mat3<S> R_ = Mat3<S>::Identity();
   Vec3<S> bias_ = Vec3<S>::Zero(), rate_ = Vec3<S>::Zero();

@@ -69,14 +69,13 @@ template <typename S, int N> class RateController {
     joint_integral_.setZero();
   }
 
-  /// One rate-loop step. Needs nothing precomputed in data: it runs FK, J, J-dot and RNEA.
+  /// One rate-loop step. Needs data.joint, data.tool and data.body_jacobian for this q
+  /// (forward_kinematics and body_jacobian, which the tick has run already); runs J-dot and RNEA.
   /// base: the estimated base motion (BaseEstimator); w_c, w_c_dot: pose law output; w_t:
   /// estimated tool body rate.
   const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
                                   const VecN<S, N>& q, const VecN<S, N>& qd, const Vec3<S>& w_c,
                                   const Vec3<S>& w_c_dot, const Vec3<S>& w_t) {
-    forward_kinematics<S, N>(model, data, q);
-    body_jacobian<S, N>(model, data);
     const Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
     Eigen::Matrix<S, N, 3> Jinv;
     out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv);

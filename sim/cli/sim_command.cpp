@@ -41,6 +41,7 @@ void print_table(const sil::RunResult& r, const sil::Scenario& sc, std::ostream&
   row("total", r.error);
   for (int a = 0; a < 3; ++a) row(axis_name(a), r.axis[std::size_t(a)]);
   row("estimate vs truth", r.estimate_error);
+  row("desired vs estimate", r.control_error);
   o << "\ntorque [N m]                rms        max\n";
   for (std::size_t i = 0; i < r.torque_rms.size(); ++i)
     o << "  joint " << std::left << std::setw(14) << (i + 1) << std::right << std::setw(11) << std::setprecision(5)
@@ -86,6 +87,7 @@ nlohmann::json to_json(const sil::RunResult& r, const sil::Scenario& sc) {
   j["pointing_error_deg"] = stats_json(r.error);
   j["pointing_error_axis_deg"] = {{"roll", stats_json(r.axis[0])}, {"pitch", stats_json(r.axis[1])}, {"yaw", stats_json(r.axis[2])}};
   j["estimate_error_deg"] = stats_json(r.estimate_error);
+  j["control_error_deg"] = stats_json(r.control_error);
   j["torque_rms_nm"] = r.torque_rms;
   j["torque_max_nm"] = r.torque_max;
   j["saturated_fraction"] = r.saturated_fraction;

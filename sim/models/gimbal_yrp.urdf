@@ -99,7 +99,7 @@
     <child link="pitch_link"/>
     <origin xyz="0.048 0.042 -0.012" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.0943951023931957" upper="0.78539816339744828" effort="0.4" velocity="15.0"/>
+    <limit lower="-0.78539816339744828" upper="2.0943951023931957" effort="0.4" velocity="15.0"/>
     <dynamics damping="0.001" friction="0.002"/>
   </joint>
 

@@ -276,7 +276,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   const auto total = std::int64_t(std::llround((sc.startup + sc.duration) * sc.control_hz));
   const auto start_tick = std::int64_t(std::llround(sc.startup * sc.control_hz));
 
-  std::vector<double> err, ex, ey, ez, est;
+  std::vector<double> err, ex, ey, ez, est, ctl_err;
   err.reserve(std::size_t(total - start_tick));
   std::vector<double> tau_sq(N, 0.0), tau_max(N, 0.0);
   std::size_t saturated = 0;
@@ -348,10 +348,13 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
       last_reason = out.reason;
     }
     const Mat3<double> Rt = plant->tool_pose_world().R.template cast<double>();
-    if (out.state == hal::Lifecycle::active && !aligned) {
+    if (out.state == hal::Lifecycle::active && !res.active_at) res.active_at = t_run;
+    // The loop's world (its estimate's, yaw arbitrary without an autopilot) is tied to the true
+    // world when scoring starts (or at the first activation after it): from then on every
+    // deviation of the camera from what the loop wants counts, estimator drift included.
+    if (out.state == hal::Lifecycle::active && !aligned && k + 1 >= start_tick) {
       C = Rt * out.tool_estimate.template cast<double>().transpose();
       aligned = true;
-      res.active_at = t_run;
     }
     const Mat3<double> Rd = C * out.desired.template cast<double>();
     const Vec3<double> e = so3::log<double>(Mat3<double>(Rt.transpose() * Rd)) / kDeg;
@@ -365,6 +368,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
         ey.push_back(std::abs(e.y()));
         ez.push_back(std::abs(e.z()));
         est.push_back(est_e);
+        ctl_err.push_back(double(out.pointing_error) / kDeg);
       }
       bool sat = false;
       for (int i = 0; i < N; ++i) {
@@ -405,6 +409,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   res.axis[1] = stats_of(ey);
   res.axis[2] = stats_of(ez);
   res.estimate_error = stats_of(est);
+  res.control_error = stats_of(ctl_err);
   const double n = double(std::max<std::size_t>(res.scored_ticks, 1));
   for (int i = 0; i < N; ++i) {
     res.torque_rms.push_back(std::sqrt(tau_sq[std::size_t(i)] / n));

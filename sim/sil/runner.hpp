@@ -46,6 +46,7 @@ struct RunResult {
   Stats error;                  ///< pointing error: angle between desired and true tool orientation
   std::array<Stats, 3> axis{};  ///< its components about the tool's x (roll), y (pitch), z (yaw) axes
   Stats estimate_error;         ///< angle between estimated and true tool orientation
+  Stats control_error;          ///< angle between desired and estimated orientation (what the loop itself sees)
   std::vector<double> torque_rms, torque_max;
   double saturated_fraction = 0;
   std::vector<Event> events;

@@ -19,3 +19,10 @@ endif()
 # A smoke run in ctest (a few iterations each, no timing claims): the benchmark keeps building and running.
 add_test(NAME bench_dynamics_smoke COMMAND bench_dynamics --benchmark_min_time=0.001)
 set_tests_properties(bench_dynamics_smoke PROPERTIES LABELS benchmark)
+
+# The control loop: one tick, and the SIL per simulated millisecond.
+add_executable(bench_control bench_control.cpp)
+target_link_libraries(bench_control PRIVATE benchmark::benchmark gimbal_host gimbal_control gimbal_plant gimbal_warnings)
+target_compile_definitions(bench_control PRIVATE GIMBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME bench_control_smoke COMMAND bench_control --benchmark_min_time=0.001)
+set_tests_properties(bench_control_smoke PROPERTIES LABELS benchmark)

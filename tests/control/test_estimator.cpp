@@ -116,6 +116,7 @@ TYPED_TEST(EstimatorTest, AccelerometerCorrectsTiltAtTheCrossover) {
   cfg.calibration_s = S(0);
   cfg.bias_crossover_hz = S(0);
   cfg.crossover_hz = S(0.5);
+  cfg.accel_filter_hz = S(200);  // the vibration filter's lag out of the way: the bare first-order loop
   est.configure(cfg);
   const Mat3<double> I = Mat3<double>::Identity();
   std::int64_t t = 0;
@@ -143,7 +144,9 @@ TYPED_TEST(EstimatorTest, IgnoresTheAccelerometerInTurns) {
   for (int k = 1; k <= 2000; ++k)
     est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), Vec3<double>(0, 4.0, 0)));
   EXPECT_FALSE(est.accel_used());
-  EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-6);
+  // The turn starts as a step: the gate closes within a few ms, before the vibration filter has
+  // swung; what leaks in is bounded (here 0.09 deg for a 22 deg step at a 1 Hz crossover).
+  EXPECT_LT(tilt_error<S>(est.orientation(), I), 2.5e-3);
   // Positive control: with the gate wide open the turn drags the estimate.
   cfg.accel_gate = S(0.5);
   est.configure(cfg);
@@ -159,6 +162,35 @@ TYPED_TEST(EstimatorTest, IgnoresTheAccelerometerInTurns) {
                Vec3<S>(S(0), S(4.0), S(0)));
   EXPECT_TRUE(est.accel_used());
   EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-5);
+}
+
+// Rotor vibration on the accelerometer (2 m/s^2 at 120 Hz, lateral) is filtered before it can
+// tilt the estimate; the positive control with the filter opened up is pulled far more.
+TYPED_TEST(EstimatorTest, RotorVibrationDoesNotTiltTheEstimate) {
+  using S = TypeParam;
+  auto run = [](double filter_hz) {
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0);
+    cfg.crossover_hz = S(0.5);
+    cfg.accel_gate = S(0.5);
+    cfg.accel_filter_hz = S(filter_hz);
+    est.configure(cfg);
+    const Mat3<double> I = Mat3<double>::Identity();
+    std::int64_t t = 0;
+    est.update(sample<S>(I, Vec3<double>::Zero(), t));
+    double worst = 0;
+    for (int k = 1; k <= 4000; ++k) {
+      t += kMs;
+      const double a = 2.0 * std::sqrt(2.0) * std::sin(2 * 3.14159265358979 * 120.0 * double(t) * 1e-9 + 0.3);
+      est.update(sample<S>(I, Vec3<double>::Zero(), t, Vec3<double>::Zero(), Vec3<double>(a, 0.5 * a, 0)));
+      if (k > 1000) worst = std::max(worst, tilt_error<S>(est.orientation(), I));
+    }
+    return worst;
+  };
+  const double filtered = run(5), open = run(240);
+  EXPECT_LT(filtered, 6e-5);  // 0.003 deg
+  EXPECT_GT(open, 10 * filtered);
 }
 
 TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {

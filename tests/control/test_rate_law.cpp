@@ -14,6 +14,12 @@ using namespace gimbal::control;
 using gimbal::test::Case;
 using gimbal::test::Rng;
 
+// What the tick runs before the rate law: forward kinematics and the body Jacobian at q.
+template <typename S, int N> void kinematics(const Model<S, N>& m, Data<S, N>& d, const VecN<S, N>& q) {
+  forward_kinematics<S, N>(m, d, q);
+  body_jacobian<S, N>(m, d);
+}
+
 template <typename T> class RateLawTest : public ::testing::Test {};
 using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 6>>;
 TYPED_TEST_SUITE(RateLawTest, Cases, gimbal::test::CaseNames);
@@ -56,6 +62,7 @@ TYPED_TEST(RateLawTest, ComputedTorqueGivesTheCommandedToolAcceleration) {
     const Vec3<S> wc = rng.vec3(-1, 1).cast<S>(), wcd = rng.vec3(-5, 5).cast<S>(), wt = rng.vec3(-1, 1).cast<S>();
     const BaseMotion<S> base{st.base.pose.template cast<S>(), st.base.twist.template cast<S>(),
                              st.base.twist_dot.template cast<S>()};
+    kinematics<S, N>(m, data, st.q.template cast<S>());
     const RateOutput<S, N>& out = law.compute(m, data, base, st.q.template cast<S>(), st.qd.template cast<S>(), wc, wcd, wt);
     if (out.manipulability < S(0.2)) continue;  // too close to singular for an exact check
     // The plant's answer to that torque: forward dynamics in double.
@@ -148,6 +155,7 @@ TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
   const VecN<S, N> q = VecN<S, N>::Constant(S(0.3)), qd = VecN<S, N>::Zero();
   const BaseMotion<S> base{};
   // A large persistent error saturates the torque: the integrator must not grow.
+  kinematics<S, N>(m, data, q);
   for (int k = 0; k < 2000; ++k)
     law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero());
   EXPECT_TRUE(law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero()).saturated);
@@ -155,6 +163,7 @@ TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
   // Positive control: without saturation it integrates.
   c.torque_limit.setConstant(S(1e6));
   law.configure(c, m, data);
+  kinematics<S, N>(m, data, q);
   for (int k = 0; k < 10; ++k)
     law.compute(m, data, base, q, qd, Vec3<S>(S(0.2), S(-0.1), S(0.1)), Vec3<S>::Zero(), Vec3<S>::Zero());
   EXPECT_NEAR(double(law.integral().x()), 10 * 0.2 / 1000.0, 1e-6);
@@ -174,11 +183,13 @@ TYPED_TEST(RateLawTest, PidOnlyBaselineHasNoModelFeedForward) {
   const VecN<S, N> q = rng.vec<N>(-1, 1).template cast<S>(), qd = rng.vec<N>(-1, 1).template cast<S>();
   BaseMotion<S> base{};
   base.twist_dot(5) = S(3);  // a base acceleration the computed torque would compensate
+  kinematics<S, N>(m, data, q);
   // Zero error: no torque at all (the computed-torque law would output the gravity and bias torque).
   const VecN<S, N> t0 = law.compute(m, data, base, q, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
   EXPECT_EQ(t0.norm(), S(0));
   // With an error: tau = diag(M(0)) J# (Kp e + Ki e dt), computed here independently.
   law.reset();
+  kinematics<S, N>(m, data, q);
   const Vec3<S> e(S(0.1), S(-0.2), S(0.05));
   const VecN<S, N> t = law.compute(m, data, base, q, qd, e, Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
   Data<double, N> dd;

@@ -1,0 +1,148 @@
+// The SIL runner and `gimbal sim`: scenario errors name the file, line and key; runs are
+// deterministic; float and double agree; the shipped scenarios meet their expectations; the
+// CLI's exit codes and JSON.
+#include "sil/runner.hpp"
+#include "sim_command.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+using namespace gimbal;
+const std::string kSource = GIMBAL_SOURCE_DIR;
+const std::string kModel = kSource + "/sim/models/gimbal_yrp.urdf";
+
+std::string base_scenario() {
+  return "model = \"" + kModel + "\"\nduration = 0.5\nstartup = 2.6\n[controller.estimator]\ncalibration = 2.0\n";
+}
+
+struct BadCase {
+  std::string text, expect;  // expect: a fragment the message must contain
+};
+
+TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
+  const std::vector<BadCase> cases = {
+      {"duration = 1\n", "model: is required"},
+      {"model = \"nowhere.urdf\"\n", "model: file not found"},
+      {base_scenario() + "[rates]\ncontrol_hz = 1000\nplant_hz = 1500\n", "rates.plant_hz: must be a whole multiple"},
+      {base_scenario() + "[controller]\nrate_law = \"fuzzy\"\n", "controller.rate_law: must be one of computed_torque, pid_only"},
+      {base_scenario() + "[controller]\nrate_damping = -1\n", "controller.rate_damping: must be in"},
+      {base_scenario() + "[controller]\nrate_dampign = 0.7\n", "controller.rate_dampign: unknown key"},
+      {base_scenario() + "[base.vibration]\nband_hz = [200, 80]\n", "base.vibration.band_hz: must be [low, high]"},
+      {base_scenario() + "[[base.maneuver]]\nkind = \"roll_swing\"\nduration = 1\namplitude = 5\n", "frequency_hz: a swing needs"},
+      {base_scenario() + "[imu]\nrate_hz = \"fast\"\n", "imu.rate_hz: must be a number"},
+      {base_scenario() + "[[command]]\nat = 0.1\nmode = \"angle\"\n", "an angle command needs"},
+      {base_scenario() + "[[command]]\nat = 9\n", "after the end of the run"},
+      {base_scenario() + "[[fault]]\nkind = \"imu_stop\"\nstart = 1\nend = 0.5\n", "fault[0].end: must be after start"},
+      {"seed = 1\nseed = 2\n", "TOML syntax"},  // a redefined key
+      {"model = \"" + kModel + "\"\nstartup = 0.5\n", "startup: must leave room"},
+      {base_scenario() + "[motor]\nviscous = [0.1, 0.2]\n", ""},  // caught at run time (joint count)
+  };
+  for (std::size_t i = 0; i + 1 < cases.size(); ++i) {
+    try {
+      sil::parse_scenario(cases[i].text, "bad.toml");
+      ADD_FAILURE() << "case " << i << " was accepted";
+    } catch (const sil::ScenarioError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(cases[i].expect), std::string::npos) << "case " << i << ": " << m;
+      EXPECT_EQ(m.rfind("bad.toml:", 0), 0u) << "case " << i << " does not start with file:line: " << m;
+    }
+  }
+  // Per-joint arrays of the wrong length: refused when the model's joint count is known.
+  const sil::Scenario sc = sil::parse_scenario(cases.back().text, "bad.toml");
+  EXPECT_THROW(sil::run_scenario(sc), sil::ScenarioError);
+}
+
+sil::RunResult short_run(std::uint64_t seed, bool use_float = false, const std::string& law = "computed_torque") {
+  sil::Scenario sc = sil::parse_scenario(base_scenario() +
+                                             "[base.vibration]\nangular_rms_dps = [1, 1, 0.5]\nlinear_rms = [0.5, 0.5, 1]\n",
+                                         "short.toml");
+  sc.seed = seed;
+  sil::RunOptions o;
+  o.use_float = use_float;
+  o.rate_law = law;
+  return sil::run_scenario(sc, o);
+}
+
+TEST(Runner, SameSeedSameRunDifferentSeedDifferentRun) {
+  const sil::RunResult a = short_run(7), b = short_run(7), c = short_run(8);
+  ASSERT_TRUE(a.active_at.has_value());
+  EXPECT_EQ(a.error.rms, b.error.rms);
+  EXPECT_EQ(a.error.max, b.error.max);
+  EXPECT_EQ(a.torque_rms, b.torque_rms);
+  EXPECT_NE(a.error.rms, c.error.rms);
+}
+
+// The float loop (what the MCU runs) tracks like the double one: same scenario, same seed.
+TEST(Runner, FloatAndDoubleAgree) {
+  const sil::RunResult d = short_run(11, false), f = short_run(11, true);
+  ASSERT_TRUE(f.active_at.has_value());
+  EXPECT_EQ(f.scalar, "float");
+  EXPECT_LT(std::abs(f.error.rms - d.error.rms), 0.25 * d.error.rms + 0.002) << f.error.rms << " vs " << d.error.rms;
+  EXPECT_LT(f.error.max, 3 * d.error.max + 0.01);
+}
+
+TEST(Runner, ShippedScenariosMeetTheirExpectations) {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(kSource + "/sim/scenarios"))
+    if (e.path().extension() == ".toml") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 5u);
+#ifdef GIMBAL_SANITIZED_BUILD
+  files.resize(1);  // the sanitised build runs one scenario: the rest is the same code
+#endif
+  for (const std::string& f : files) {
+    const sil::Scenario sc = sil::load_scenario(f);
+    for (const char* law : {"computed_torque", "pid_only"}) {
+      sil::RunOptions o;
+      o.rate_law = law;
+      const sil::RunResult r = sil::run_scenario(sc, o);
+      std::string why;
+      for (const auto& s : r.expectation_failures) why += s + "; ";
+      // The PID-only baseline is held only to the fault scenario's supervisor expectations.
+      if (std::string(law) == "computed_torque" || sc.name == "fault") {
+        EXPECT_TRUE(r.expectation_failures.empty()) << f << " (" << law << "): " << why;
+      }
+      EXPECT_TRUE(r.active_at.has_value()) << f;
+    }
+  }
+}
+
+TEST(SimCommand, ExitCodesAndJson) {
+  std::ostringstream out, err;
+  cli::SimOptions o;
+  o.scenario = kSource + "/sim/scenarios/steps.toml";
+  o.json = true;
+  o.progress = false;
+  EXPECT_EQ(cli::run_sim(o, out, err), 0) << err.str();
+  const nlohmann::json j = nlohmann::json::parse(out.str());
+  for (const char* k : {"pointing_error_deg", "pointing_error_axis_deg", "torque_rms_nm", "saturated_fraction",
+                        "supervisor_events", "commands", "realtime_factor", "expectations_met"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["commands"].size(), 4u);
+  // A bad scenario: exit 2, the message on stderr, nothing on stdout.
+  const std::string bad = (std::filesystem::temp_directory_path() / "gimbal-bad-scenario.toml").string();
+  std::ofstream(bad) << base_scenario() << "[controller]\nrate_law = 3\n";
+  std::ostringstream out2, err2;
+  o.scenario = bad;
+  EXPECT_EQ(cli::run_sim(o, out2, err2), 2);
+  EXPECT_TRUE(out2.str().empty());
+  EXPECT_NE(err2.str().find("controller.rate_law: must be a string"), std::string::npos) << err2.str();
+  std::filesystem::remove(bad);
+  // A missed expectation: exit 1.
+  const std::string tight = (std::filesystem::temp_directory_path() / "gimbal-tight-scenario.toml").string();
+  std::ofstream(tight) << base_scenario() << "[expect]\npeak_error_deg = 1e-9\n";
+  std::ostringstream out3, err3;
+  o.scenario = tight;
+  o.json = false;
+  EXPECT_EQ(cli::run_sim(o, out3, err3), 1);
+  EXPECT_NE(out3.str().find("MISSED: peak pointing error"), std::string::npos) << out3.str();
+  std::filesystem::remove(tight);
+}
+
+}  // namespace
