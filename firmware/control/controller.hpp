@@ -118,8 +118,16 @@ template <typename S, int N> class Controller {
             : nullptr;
     if (in.imu_new && cause != FaultReason::non_finite_input) {
       Vec3<S> comp = Vec3<S>::Zero();
-      if (vehicle != nullptr && vehicle->has_acceleration && vehicle->acceleration.allFinite())
-        comp = estimator_.orientation().transpose() * vehicle->acceleration;
+      if (vehicle != nullptr && vehicle->has_acceleration && vehicle->acceleration.allFinite()) {
+        // The tool's non-gravitational acceleration: the vehicle's (at its origin) plus the rigid
+        // lever arm to the tool, alpha x r + w x (w x r), from the previous tick's base estimate.
+        const BaseMotion<S>& b = base_.motion();
+        const Mat3<S>& R0 = b.pose.R;
+        const Vec3<S> r = R0 * data_.tool.p;
+        const Vec3<S> w = R0 * b.twist.template head<3>(), al = R0 * b.twist_dot.template head<3>();
+        const Vec3<S> a_tool = vehicle->acceleration + al.cross(r) + w.cross(w.cross(r));
+        comp = estimator_.orientation().transpose() * a_tool;
+      }
       estimator_.update(in.imu, comp);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
@@ -133,7 +141,12 @@ template <typename S, int N> class Controller {
     // before the first activation, then followed slowly (the gyro holds yaw in between).
     if (vehicle != nullptr && estimator_.ready() && vehicle->quaternion_wxyz.allFinite() &&
         vehicle->quaternion_wxyz.norm() > S(0.5)) {
-      const Mat3<S> Rv = so3::from_quaternion_wxyz<S>(Vec4<S>(vehicle->quaternion_wxyz.normalized()));
+      // The autopilot's attitude is as old as its timestamp: bring it to now with our own base
+      // rate (a 20 ms old heading during a 120 deg/s yaw is 2.4 deg off).
+      S age = S(in.now_ns - vehicle->timestamp_ns) * S(1e-9);
+      age = age < S(0) ? S(0) : (age > S(0.2) ? S(0.2) : age);
+      const Mat3<S> Rv = so3::from_quaternion_wxyz<S>(Vec4<S>(vehicle->quaternion_wxyz.normalized())) *
+                         so3::exp<S>(Vec3<S>(base_.motion().twist.template head<3>() * age));
       const Mat3<S> Rref = Rv * data_.tool.R;
       if (!heading_aligned_ && !activated_once_) {
         estimator_.align_heading(Rref, S(1));

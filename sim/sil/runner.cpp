@@ -93,8 +93,12 @@ template <typename S, int N> class AutopilotSource final : public hal::VehicleSo
     last_ = k;
     const double ts = double(k) * period_;
     const auto b = plant_.base_generator().sample(ts);
+    const auto b0 = plant_.base_generator().sample(ts - period_);
     out.quaternion_wxyz = so3::to_quaternion_wxyz<double>(b.motion.pose.R.template cast<double>()).template cast<S>();
-    Vec3<double> a = b.acceleration_world.template cast<double>(), w = b.motion.twist.template head<3>().template cast<double>();
+    // An autopilot reports its filtered estimate, not the instantaneous rotor vibration: the
+    // acceleration averaged over its sample period (exact, from the analytic velocity).
+    Vec3<double> a = (b.velocity_world - b0.velocity_world).template cast<double>() / period_;
+    Vec3<double> w = b.motion.twist.template head<3>().template cast<double>();
     for (int i = 0; i < 3; ++i) {
       a(i) += accel_noise_ * rng_.normal();
       w(i) += rate_noise_ * rng_.normal();
