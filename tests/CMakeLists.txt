@@ -8,6 +8,12 @@ function(gimbal_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main gimbal_core gimbal_warnings ${T_LIBS})
   target_compile_definitions(${name} PRIVATE GIMBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Test executables are optimised for build time (-O1: the typed suites instantiate every
+  # algorithm for float and double and many N; at -O3 they dominated CI). The product code is
+  # still built and run at -O3 by the benchmarks, the CLI and the SIL.
+  if(NOT GIMBAL_SANITIZE)
+    target_compile_options(${name} PRIVATE -O1)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 

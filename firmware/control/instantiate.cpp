@@ -1,4 +1,6 @@
-// Compile check: the whole loop for float and double, N = 1..7, under the firmware flags.
+// Compile check: the whole loop for float and double under the firmware flags, for N = 1, 2, 3
+// and 7: every branch on N in firmware/control (N < 3, N = 3, N > 3) and the extremes (4 to 6
+// add compile time to CI and no new code path; firmware/core is instantiated for all of 1..7).
 #include "loop.hpp"
 
 namespace gimbal::control {
@@ -8,16 +10,10 @@ namespace gimbal::control {
 GIMBAL_INSTANTIATE_LOOP(float, 1)
 GIMBAL_INSTANTIATE_LOOP(float, 2)
 GIMBAL_INSTANTIATE_LOOP(float, 3)
-GIMBAL_INSTANTIATE_LOOP(float, 4)
-GIMBAL_INSTANTIATE_LOOP(float, 5)
-GIMBAL_INSTANTIATE_LOOP(float, 6)
 GIMBAL_INSTANTIATE_LOOP(float, 7)
 GIMBAL_INSTANTIATE_LOOP(double, 1)
 GIMBAL_INSTANTIATE_LOOP(double, 2)
 GIMBAL_INSTANTIATE_LOOP(double, 3)
-GIMBAL_INSTANTIATE_LOOP(double, 4)
-GIMBAL_INSTANTIATE_LOOP(double, 5)
-GIMBAL_INSTANTIATE_LOOP(double, 6)
 GIMBAL_INSTANTIATE_LOOP(double, 7)
 #undef GIMBAL_INSTANTIATE_LOOP
 }  // namespace gimbal::control

@@ -12,6 +12,15 @@ target_link_libraries(gimbal_cli_commands
   PUBLIC gimbal_host gimbal_core gimbal_sil CLI11::CLI11 nlohmann_json::nlohmann_json
   PRIVATE gimbal_warnings)
 
+# JSON parsing and printing dominate `gimbal dynamics` (docs/cli.md); its seven instantiations
+# of the dynamics (N = 1..7) are compiled at -O1 to keep CI builds short.
+# Under the sanitizers (-O1 everywhere) it is compiled at -O0: the CLI tests feed it a few lines.
+if(GIMBAL_SANITIZE)
+  set_source_files_properties(dynamics_command.cpp PROPERTIES COMPILE_OPTIONS -O0)
+else()
+  set_source_files_properties(dynamics_command.cpp PROPERTIES COMPILE_OPTIONS -O1)
+endif()
+
 add_executable(gimbal main.cpp)
 target_link_libraries(gimbal PRIVATE gimbal_cli_commands gimbal_warnings)
 target_compile_definitions(gimbal PRIVATE GIMBAL_VERSION="${PROJECT_VERSION}")

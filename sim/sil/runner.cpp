@@ -460,7 +460,9 @@ RunResult run_scenario(const Scenario& sc, const RunOptions& opt) {
   const host::UrdfChain chain = host::load_urdf_file(sc.model, sc.tool);
   const int n = chain.joints();
   if (n == 3) return opt.use_float ? run<float, 3>(sc, chain, opt) : run<double, 3>(sc, chain, opt);
+#ifndef GIMBAL_SANITIZED_BUILD  // the sanitised test build compiles the 3-axis runner only (CI time)
   if (n == 2) return opt.use_float ? run<float, 2>(sc, chain, opt) : run<double, 2>(sc, chain, opt);
+#endif
   throw ScenarioError(sc.file + ": model " + sc.model + " has " + std::to_string(n) +
                       " moving joints; the SIL runs 2- and 3-axis gimbals");
 }

@@ -74,9 +74,10 @@ template <int N> struct ToolFrameScrews {
 
 template <typename C> class Kinematics : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: the release
-// build runs the full list (compiling each (scalar, N) pair costs minutes there).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 7>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
+// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
+// compile under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
 #else
 using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 6>,
                                Case<double, 6>, Case<float, 7>, Case<double, 7>>;

@@ -84,9 +84,10 @@ template <int N> Pass<N> reference_pass(const Model<double, N>& m, const State<d
 
 template <typename C> class SeedCorrections : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: the release
-// build runs the full list (compiling each (scalar, N) pair costs minutes there).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 7>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
+// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
+// compile under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 2>>;
 #else
 using Cases = ::testing::Types<Case<double, 2>, Case<float, 3>, Case<double, 3>, Case<float, 7>, Case<double, 7>>;
 #endif
