@@ -459,8 +459,13 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
 RunResult run_scenario(const Scenario& sc, const RunOptions& opt) {
   const host::UrdfChain chain = host::load_urdf_file(sc.model, sc.tool);
   const int n = chain.joints();
+#ifdef GIMBAL_SANITIZED_BUILD
+  // The sanitised test build compiles the 3-axis double runner only (CI time); the release
+  // build has all four.
+  if (opt.use_float) throw ScenarioError("this build (sanitised) runs the double loop only");
+  if (n == 3) return run<double, 3>(sc, chain, opt);
+#else
   if (n == 3) return opt.use_float ? run<float, 3>(sc, chain, opt) : run<double, 3>(sc, chain, opt);
-#ifndef GIMBAL_SANITIZED_BUILD  // the sanitised test build compiles the 3-axis runner only (CI time)
   if (n == 2) return opt.use_float ? run<float, 2>(sc, chain, opt) : run<double, 2>(sc, chain, opt);
 #endif
   throw ScenarioError(sc.file + ": model " + sc.model + " has " + std::to_string(n) +

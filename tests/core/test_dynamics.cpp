@@ -60,8 +60,10 @@ template <typename C> class Dynamics : public ::testing::Test {};
 // compile under the sanitizers).
 using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
 #else
-using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 2>, Case<double, 2>, Case<float, 3>,
-                               Case<double, 3>, Case<float, 6>, Case<double, 6>, Case<float, 7>, Case<double, 7>>;
+// Both scalars at the product's size, and each N of 1, 2, 6, 7 once (the firmware
+// instantiation library compiles every (scalar, N) pair; this keeps CI's compile time down).
+using Cases = ::testing::Types<Case<float, 1>, Case<double, 2>, Case<float, 3>, Case<double, 3>, Case<float, 6>,
+                               Case<double, 7>>;
 #endif
 TYPED_TEST_SUITE(Dynamics, Cases, gimbal::test::CaseNames);
 

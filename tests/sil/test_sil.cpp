@@ -78,6 +78,7 @@ TEST(Runner, SameSeedSameRunDifferentSeedDifferentRun) {
   EXPECT_NE(a.error.rms, c.error.rms);
 }
 
+#ifndef GIMBAL_SANITIZED_BUILD  // the sanitised build has the double runner only
 // The float loop (what the MCU runs) tracks like the double one: same scenario, same seed.
 TEST(Runner, FloatAndDoubleAgree) {
   const sil::RunResult d = short_run(11, false), f = short_run(11, true);
@@ -86,6 +87,7 @@ TEST(Runner, FloatAndDoubleAgree) {
   EXPECT_LT(std::abs(f.error.rms - d.error.rms), 0.25 * d.error.rms + 0.002) << f.error.rms << " vs " << d.error.rms;
   EXPECT_LT(f.error.max, 3 * d.error.max + 0.01);
 }
+#endif
 
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::vector<std::string> files;
