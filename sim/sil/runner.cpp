@@ -374,14 +374,12 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
         est.push_back(est_e);
         ctl_err.push_back(double(out.pointing_error) / kDeg);
       }
-      bool sat = false;
       for (int i = 0; i < N; ++i) {
         const double t = double(out.torque(i));
         tau_sq[std::size_t(i)] += t * t;
         tau_max[std::size_t(i)] = std::max(tau_max[std::size_t(i)], std::abs(t));
       }
-      sat = out.saturated;
-      saturated += sat;
+      saturated += out.saturated;
       if (open && aligned) {
         const Mat3<double> Rg = C * ctl->setpoint().goal().template cast<double>();
         if (so3::log<double>(Mat3<double>(Rt.transpose() * Rg)).norm() > tol) open->last_outside = t_run;
@@ -425,7 +423,6 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
 
   // Expectations.
   auto fail = [&](const std::string& s) { res.expectation_failures.push_back(s); };
-  std::ostringstream m;
   if (!res.active_at) fail("the loop never went active");
   if (sc.expect.peak_error_deg && !(res.error.max <= *sc.expect.peak_error_deg))
     fail("peak pointing error " + std::to_string(res.error.max) + " deg > expected " + std::to_string(*sc.expect.peak_error_deg));
