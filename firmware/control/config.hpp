@@ -48,8 +48,8 @@ template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
 }
 
 template <typename S> struct EstimatorConfig {
-  S crossover_hz = S(0.1);         ///< complementary-filter crossover (accelerometer vs gyro)
-  S bias_crossover_hz = S(0.02);   ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
+  S crossover_hz = S(0.02);        ///< complementary-filter crossover (accelerometer vs gyro)
+  S bias_crossover_hz = S(0.004);  ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
   S accel_filter_hz = S(5);        ///< second-order low-pass of the accelerometer (rotor vibration) before use
   S accel_gate = S(0.05);          ///< use the accelerometer only when | |a| - g | / g below this
   S rate_gate = S(1.0);            ///< ... and the tool rate below this [rad/s]
@@ -60,6 +60,9 @@ template <typename S> struct EstimatorConfig {
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
   S gravity = S(9.81);             ///< |g| [m/s^2]
   S max_dt = S(0.02);              ///< longer gaps between IMU samples are not integrated [s]
+  /// aid(): the IMU's world-frame specific force is kept in bins this long (128 of them: the
+  /// autopilot's latency plus averaging window must stay below 128 x this) [ns]
+  std::int64_t aid_bin_ns = 2'000'000;
 };
 
 template <typename S> struct SetpointConfig {
@@ -141,6 +144,7 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (bad(e.accel_filter_hz) || e.accel_filter_hz <= S(0) || e.accel_filter_hz > c.rate_hz / S(4))
     return "estimator.accel_filter_hz: must be positive and at most rate_hz / 4";
   if (bad(e.rate_gate) || e.rate_gate <= S(0)) return "estimator.rate_gate: must be positive";
+  if (e.aid_bin_ns < 100'000 || e.aid_bin_ns > 50'000'000) return "estimator.aid_bin_ns: must be in [0.1 ms, 50 ms]";
   if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
   if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";
   if (bad(e.base_accel_filter_hz) || e.base_accel_filter_hz <= S(0))

@@ -62,6 +62,7 @@ template <typename S, int N> class Controller {
     reason_ = FaultReason::none;
     activated_once_ = false;
     heading_aligned_ = false;
+    last_vehicle_ns_ = 0;
     configured_ = true;
     return nullptr;
   }
@@ -116,21 +117,25 @@ template <typename S, int N> class Controller {
                 in.vehicle->acceleration.allFinite() && in.vehicle->rate.allFinite()
             ? in.vehicle
             : nullptr;
+    const bool aiding = vehicle != nullptr && vehicle->has_acceleration;
+    estimator_.set_aided(aiding);
     if (in.imu_new && cause != FaultReason::non_finite_input) {
-      Vec3<S> comp = Vec3<S>::Zero();
-      if (vehicle != nullptr && vehicle->has_acceleration && vehicle->acceleration.allFinite()) {
-        // The tool's non-gravitational acceleration: the vehicle's (at its origin) plus the rigid
-        // lever arm to the tool, alpha x r + w x (w x r), from the previous tick's base estimate.
-        const BaseMotion<S>& b = base_.motion();
-        const Mat3<S>& R0 = b.pose.R;
-        const Vec3<S> r = R0 * data_.tool.p;
-        const Vec3<S> w = R0 * b.twist.template head<3>(), al = R0 * b.twist_dot.template head<3>();
-        const Vec3<S> a_tool = vehicle->acceleration + al.cross(r) + w.cross(w.cross(r));
-        comp = estimator_.orientation().transpose() * a_tool;
-      }
-      estimator_.update(in.imu, comp);
+      // Aided, the estimator records the IMU's specific force less the lever-arm acceleration (known
+      // now, from this loop's own base estimate), i.e. the vehicle origin's, for aid() to compare.
+      estimator_.update(in.imu, aiding ? Vec3<S>(estimator_.orientation().transpose() * lever_acceleration())
+                                       : Vec3<S>::Zero());
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
+    if (aiding && vehicle->timestamp_ns > last_vehicle_ns_) {
+      // A new autopilot message: its acceleration is the mean over the interval since its
+      // previous one (or a nominal 20 ms for the first after a gap).
+      const hal::TimeNs window = last_vehicle_ns_ > 0 && vehicle->timestamp_ns - last_vehicle_ns_ <= 100'000'000
+                                     ? vehicle->timestamp_ns - last_vehicle_ns_
+                                     : hal::TimeNs(20'000'000);
+      const Vec3<S> up(S(0), S(0), config_.estimator.gravity);
+      estimator_.aid(vehicle->timestamp_ns - window, vehicle->timestamp_ns, Vec3<S>(vehicle->acceleration + up));
+    }
+    if (vehicle != nullptr) last_vehicle_ns_ = vehicle->timestamp_ns > last_vehicle_ns_ ? vehicle->timestamp_ns : last_vehicle_ns_;
     out_.estimator_ready = estimator_.ready();
     forward_kinematics<S, N>(model_, data_, q_);
     body_jacobian<S, N>(model_, data_);
@@ -239,6 +244,16 @@ template <typename S, int N> class Controller {
     state_ = hal::Lifecycle::active;
   }
 
+  // The rigid lever arm's acceleration of the tool origin relative to the vehicle origin in the
+  // world, alpha x r + w x (w x r), from the previous tick's base estimate.
+  Vec3<S> lever_acceleration() const {
+    const BaseMotion<S>& b = base_.motion();
+    const Mat3<S>& R0 = b.pose.R;
+    const Vec3<S> r = R0 * data_.tool.p;
+    const Vec3<S> w = R0 * b.twist.template head<3>(), al = R0 * b.twist_dot.template head<3>();
+    return al.cross(r) + w.cross(w.cross(r));
+  }
+
   void enter_fault(FaultReason r, hal::TimeNs now) {
     state_ = hal::Lifecycle::fault;
     reason_ = r;
@@ -286,7 +301,7 @@ template <typename S, int N> class Controller {
   S dt_ = S(0.001);
   hal::Lifecycle state_ = hal::Lifecycle::inactive;
   FaultReason reason_ = FaultReason::none;
-  hal::TimeNs clear_since_ = -1, last_now_ = 0;
+  hal::TimeNs clear_since_ = -1, last_now_ = 0, last_vehicle_ns_ = 0;
   bool configured_ = false, start_requested_ = false, clear_requested_ = false, activated_once_ = false,
        heading_aligned_ = false;
 };

@@ -39,10 +39,15 @@ template <typename S> class AttitudeEstimator {
     restart_calibration();
     have_time_ = false;
     accel_used_ = false;
+    aid_accepted_ = false;
+    for (AidBin& b : bins_) b = AidBin{};
+    last_bin_ = 0;
+    have_record_ = false;
   }
 
-  /// One IMU sample. accel_compensation: the non-gravitational acceleration of the tool
-  /// expressed in {t} when it is known (from the autopilot), else zero.
+  /// One IMU sample. accel_compensation: a known non-gravitational acceleration of the tool in {t},
+  /// subtracted from the accelerometer (aided: the lever arm's, so that the recorded specific force
+  /// is the vehicle origin's; else zero).
   void update(const hal::ImuSample<S>& sample, const Vec3<S>& accel_compensation = Vec3<S>::Zero()) {
     if (!sample.valid || !finite3<S>(sample.gyro) || !finite3<S>(sample.accel)) return;
     S dt = S(0);
@@ -52,6 +57,7 @@ template <typename S> class AttitudeEstimator {
     } else {
       have_time_ = true;
     }
+    const hal::TimeNs prev_ns = last_ns_;
     last_ns_ = sample.timestamp_ns;
     if (phase_ == Phase::calibrating) {
       calibrate(sample);
@@ -72,15 +78,20 @@ template <typename S> class AttitudeEstimator {
       accel_f_ = R_ * (sample.accel - accel_compensation);
       accel_rate_.setZero();
       accel_norm_fast_ = accel_f_.norm();
+      have_record_ = false;  // nothing recorded across the gap
       return;
     }
     // Propagate with the gyro (trapezoid over the sample interval: second order, no half-sample
     // lag), then correct with the accelerometer sample of the same instant.
     R_ = R_ * so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt)));
+    // The compensated specific force in the world frame: recorded for aid(), and filtered.
+    const Vec3<S> f_raw = R_ * (sample.accel - accel_compensation);
+    if (have_record_) record(prev_ns, f_prev_, last_ns_, f_raw, !(w.norm() < config_.rate_gate));
+    f_prev_ = f_raw;
+    have_record_ = true;
     // Second-order low-pass (critically damped, semi-implicit) of the compensated specific force,
     // in the world frame so that turning the camera adds no lag: rotor vibration must not
     // reach the tilt correction.
-    const Vec3<S> f_raw = R_ * (sample.accel - accel_compensation);
     const S h = dt < S(0.5) / af_ ? dt : S(0.5) / af_;
     accel_rate_ += h * (af_ * af_ * (f_raw - accel_f_) - S(2) * af_ * accel_rate_);
     accel_f_ += h * accel_rate_;
@@ -91,8 +102,9 @@ template <typename S> class AttitudeEstimator {
     const S k_fast = S(2) * af_ * dt / (S(1) + S(2) * af_ * dt);
     accel_norm_fast_ += k_fast * (f_raw.norm() - accel_norm_fast_);
     const S gate = config_.accel_gate * config_.gravity;
-    accel_used_ = std::abs(n - config_.gravity) < gate && std::abs(accel_norm_fast_ - config_.gravity) < gate &&
-                  w.norm() < config_.rate_gate;
+    // Aided, the autopilot's acceleration corrects the tilt instead (aid()); the gyro holds it in between.
+    accel_used_ = !aided_ && std::abs(n - config_.gravity) < gate &&
+                  std::abs(accel_norm_fast_ - config_.gravity) < gate && w.norm() < config_.rate_gate;
     if (accel_used_) {
       const Vec3<S> u_meas = f / n;
       const Vec3<S> u_pred = R_.row(2).transpose();
@@ -114,6 +126,57 @@ template <typename S> class AttitudeEstimator {
     R_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * R_;
     accel_f_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * accel_f_;  // the filter state is in the world frame
   }
+
+  /// Aiding by the autopilot's acceleration (docs/tuning.md, "Estimator"). While on, the per-sample
+  /// accelerometer correction is off and aid() corrects the tilt instead, once per autopilot message.
+  void set_aided(bool on) { aided_ = on; }
+  bool aided() const { return aided_; }
+
+  /// One autopilot acceleration message: the mean specific force over [from_ns, to_ns] (the
+  /// autopilot's averaging window, in this clock) as the autopilot measured it, in the world
+  /// frame (its acceleration plus g up). It is compared with the specific force recorded from
+  /// this IMU (less the compensation given to update()) averaged over the same window, so the autopilot's
+  /// latency and averaging do not enter the correction (delay-matched aiding). The correction
+  /// gains are the filter's (kP, kI), applied for the window's length. Returns false, changing
+  /// nothing, when the window is not covered by recorded samples, the tool turned faster than
+  /// rate_gate within it, or the magnitudes disagree by more than accel_gate.
+  bool aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
+    aid_accepted_ = false;
+    if (phase_ != Phase::running || !(to_ns > from_ns) || !finite3<S>(expected_world)) return false;
+    const std::int64_t bin = config_.aid_bin_ns;
+    const std::int64_t first = floor_div(from_ns, bin), last = floor_div(to_ns - 1, bin);
+    if (last - first + 1 > kAidBins || last_bin_ - first >= kAidBins) return false;
+    // The integral of the recorded specific force over the window (edge bins by their overlap).
+    Vec3<S> integral = Vec3<S>::Zero();
+    S covered = S(0);
+    for (std::int64_t k = first; k <= last; ++k) {
+      const AidBin& b = bins_[std::size_t(k % kAidBins)];
+      if (b.index != k || b.covered_ns == 0) continue;
+      if (b.turning) return false;
+      const std::int64_t lo = k * bin > from_ns ? k * bin : from_ns, hi = (k + 1) * bin < to_ns ? (k + 1) * bin : to_ns;
+      const S share = S(hi - lo) / S(bin);
+      integral += share * b.integral;
+      covered += share * S(b.covered_ns);
+    }
+    if (covered < S(0.6) * S(to_ns - from_ns)) return false;
+    const Vec3<S> f = integral / (covered * S(1e-9));
+    const S nf = f.norm(), ne = expected_world.norm();
+    if (!(std::abs(nf - ne) < config_.accel_gate * config_.gravity) || !(ne > S(0.5) * config_.gravity)) return false;
+    // R = Exp(delta) R_true makes the measured world vector Exp(delta) times the expected one;
+    // sigma = u_meas x u_exp = -delta (its part across u), so R <- Exp(kP sigma T) R shrinks it.
+    const Vec3<S> sigma = Vec3<S>(f / nf).cross(Vec3<S>(expected_world / ne));
+    const S T = S(to_ns - from_ns) * S(1e-9);
+    bias_ -= ki_ * T * (R_.transpose() * sigma);
+    const Mat3<S> C = so3::exp<S>(Vec3<S>(kp_ * T * sigma));
+    R_ = C * R_;
+    orthonormalize<S>(R_);
+    accel_f_ = C * accel_f_;
+    for (AidBin& b : bins_) b.integral = C * b.integral;  // the record is in the estimate's world frame
+    aid_accepted_ = true;
+    return true;
+  }
+  /// The last aid() call was used.
+  bool aid_accepted() const { return aid_accepted_; }
 
   Phase phase() const { return phase_; }
   bool ready() const { return phase_ == Phase::running; }
@@ -137,6 +200,38 @@ template <typename S> class AttitudeEstimator {
   }
 
  private:
+  static constexpr int kAidBins = 128;  ///< history of the world-frame specific force for aid()
+  struct AidBin {
+    Vec3<S> integral = Vec3<S>::Zero();  ///< integral of the specific force over the covered time [m/s]
+    std::int64_t index = -1;             ///< bin number (time / aid_bin_ns) this slot holds
+    std::int64_t covered_ns = 0;         ///< time within the bin with a record
+    bool turning = false;
+  };
+  static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+  // The specific force between two samples, linearly interpolated, integrated (trapezoid) into
+  // the bins the interval spans, split at the bin edges.
+  void record(hal::TimeNs t0, const Vec3<S>& f0, hal::TimeNs t1, const Vec3<S>& f1, bool turning) {
+    if (!(t1 > t0)) return;
+    const std::int64_t bin = config_.aid_bin_ns;
+    const S inv = S(1) / S(t1 - t0);
+    hal::TimeNs a = t0;
+    Vec3<S> fa = f0;
+    while (a < t1) {
+      const std::int64_t k = floor_div(a, bin);
+      const hal::TimeNs b = (k + 1) * bin < t1 ? (k + 1) * bin : t1;
+      const Vec3<S> fb = b == t1 ? f1 : Vec3<S>(f0 + (f1 - f0) * (S(b - t0) * inv));
+      AidBin& slot = bins_[std::size_t(k % kAidBins)];
+      if (slot.index != k) slot = AidBin{Vec3<S>::Zero(), k, 0, false};
+      slot.integral += (fa + fb) * (S(0.5e-9) * S(b - a));
+      slot.covered_ns += b - a;
+      slot.turning = slot.turning || turning;
+      last_bin_ = k;
+      a = b;
+      fa = fb;
+    }
+  }
+
   void restart_calibration() {
     gyro_sum_.setZero();
     accel_sum_.setZero();
@@ -186,6 +281,11 @@ template <typename S> class AttitudeEstimator {
   hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0;
   bool have_time_ = false;
   bool accel_used_ = false;
+  bool aided_ = false, aid_accepted_ = false;
+  AidBin bins_[kAidBins] = {};
+  std::int64_t last_bin_ = 0;
+  Vec3<S> f_prev_ = Vec3<S>::Zero();
+  bool have_record_ = false;
 };
 
 /// The base (vehicle) motion the dynamics need, from the tool estimate and the joints:

@@ -10,7 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "control/config.hpp"
+
 namespace gimbal::sil {
+
+inline constexpr control::EstimatorConfig<double> kEstimatorDefaults{};
 
 /// A scenario file that cannot be used: what() is "FILE:LINE: key: reason".
 class ScenarioError : public std::runtime_error {
@@ -80,8 +84,12 @@ struct Scenario {
   double recovery_time = 0.5, imu_timeout = 0.005, joint_timeout = 0.005;
   double runaway_error_deg = 20, runaway_time = 0.3;
   // [controller.estimator]
-  double crossover_hz = 0.1, bias_crossover_hz = 0.02, accel_gate = 0.05, rate_gate = 1.0, calibration = 2.0;
-  double base_accel_filter_hz = 30, base_angular_accel_filter_hz = 40;
+  // (defaults: the firmware's own, control::EstimatorConfig)
+  double crossover_hz = kEstimatorDefaults.crossover_hz, bias_crossover_hz = kEstimatorDefaults.bias_crossover_hz,
+         accel_gate = kEstimatorDefaults.accel_gate, rate_gate = kEstimatorDefaults.rate_gate,
+         calibration = kEstimatorDefaults.calibration_s;
+  double base_accel_filter_hz = kEstimatorDefaults.base_accel_filter_hz,
+         base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz;
   // [controller.setpoint]
   double max_rate_dps = 170, max_acceleration_dps2 = 1700, follow_deadband_deg = 2, follow_time_constant = 0.5,
          fpv_time_constant = 0.15;

@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 namespace {
 
 using namespace gimbal;
@@ -162,6 +166,80 @@ TYPED_TEST(EstimatorTest, IgnoresTheAccelerometerInTurns) {
                Vec3<S>(S(0), S(4.0), S(0)));
   EXPECT_TRUE(est.accel_used());
   EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-5);
+}
+
+// A 1 g sprint (smoothstep ramps of 0.4 s) reported by an autopilot at 50 Hz, 20 ms late, as the
+// mean acceleration over its 20 ms period. Delay-matched aiding compares it with this IMU's own
+// specific force over the same window: the tilt holds. Positive control: the same messages used
+// as they arrive (compensating each IMU sample with the latest, stale, acceleration) tilt it.
+TYPED_TEST(EstimatorTest, DelayMatchedAidingRemovesTheAutopilotsLatency) {
+  using S = TypeParam;
+  const double A = 9.81, ramp = 0.4, hold = 1.0, t0 = 0.5;
+  auto accel = [&](double t) {  // along x [m/s^2]
+    auto step = [&](double u) { u = std::clamp(u, 0.0, 1.0); return u * u * (3 - 2 * u); };
+    return A * (step((t - t0) / ramp) - step((t - t0 - ramp - hold) / ramp));
+  };
+  auto mean_accel = [&](double a, double b) {  // exact enough: 400-point midpoint rule
+    double m = 0;
+    for (int i = 0; i < 400; ++i) m += accel(a + (b - a) * (i + 0.5) / 400);
+    return m / 400;
+  };
+  const double period = 0.02, latency = 0.02;
+  for (const bool delay_matched : {true, false}) {
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0);
+    cfg.crossover_hz = S(0.5);  // fast, to make any mismatch show
+    cfg.bias_crossover_hz = S(0.1);
+    est.configure(cfg);
+    est.set_aided(delay_matched);
+    const Mat3<double> I = Mat3<double>::Identity();
+    std::int64_t last_message = -1;
+    double latest = 0, worst = 0;
+    for (std::int64_t k = 0; k <= 3000; ++k) {
+      const double t = double(k) * 1e-3;
+      const std::int64_t m = std::int64_t(std::floor((t - latency) / period + 1e-9));
+      const bool message = t >= latency && m > last_message;
+      if (message) {
+        last_message = m;
+        latest = mean_accel(double(m) * period - period, double(m) * period);
+      }
+      est.update(sample<S>(I, Vec3<double>::Zero(), k * kMs, Vec3<double>::Zero(), Vec3<double>(accel(t), 0, 0)),
+                 delay_matched ? Vec3<S>::Zero() : Vec3<S>(S(latest), S(0), S(0)));
+      if (message && delay_matched && m >= 1) {
+        const std::int64_t ts = m * 20 * kMs;
+        EXPECT_TRUE(est.aid(ts - 20 * kMs, ts, Vec3<S>(S(latest), S(0), S(9.81)))) << "t = " << t;
+      }
+      worst = std::max(worst, tilt_error<S>(est.orientation(), I));
+    }
+    if (delay_matched)
+      EXPECT_LT(worst, pick<S>(1e-5, 5e-6)) << "delay-matched";  // measured 7e-7 rad, both scalars
+    else
+      EXPECT_GT(worst, 1e-2) << "positive control";  // measured 0.083 rad (4.7 deg)
+  }
+}
+
+// aid() refuses windows it has no record of (too old, in the future) and windows with a turn.
+TYPED_TEST(EstimatorTest, AidRefusesUncoveredWindowsAndTurns) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  est.configure(cfg);
+  est.set_aided(true);
+  const Mat3<double> I = Mat3<double>::Identity();
+  const Vec3<S> up(S(0), S(0), S(9.81));
+  std::int64_t t = 0;
+  for (; t <= 1000 * kMs; t += kMs) est.update(sample<S>(I, Vec3<double>::Zero(), t));
+  EXPECT_TRUE(est.aid(900 * kMs, 920 * kMs, up));
+  EXPECT_FALSE(est.aid(500 * kMs, 520 * kMs, up)) << "older than the record";
+  EXPECT_FALSE(est.aid(1100 * kMs, 1120 * kMs, up)) << "not recorded yet";
+  EXPECT_FALSE(est.aid(920 * kMs, 900 * kMs, up)) << "empty window";
+  EXPECT_FALSE(est.aid(900 * kMs, 920 * kMs, Vec3<S>(S(0), S(0), S(12)))) << "magnitudes disagree";
+  EXPECT_FALSE(est.aid(900 * kMs, 920 * kMs, Vec3<S>(S(0), S(0), std::numeric_limits<S>::quiet_NaN())));
+  for (int k = 0; k < 30; ++k, t += kMs) est.update(sample<S>(I, Vec3<double>(0, 0, 2.0), t));  // 2 rad/s
+  EXPECT_FALSE(est.aid(t - 20 * kMs, t - 2 * kMs, up)) << "turning";
+  EXPECT_FALSE(est.aid_accepted());
 }
 
 // Rotor vibration on the accelerometer (2 m/s^2 at 120 Hz, lateral) is filtered before it can
