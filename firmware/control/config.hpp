@@ -103,6 +103,9 @@ template <typename S, int N> struct ControllerConfig {
   S jacobian_threshold = S(0.15);    ///< ... applied when sqrt(det(J J^T)) falls below this
   S null_space_damping = S(5.0);     ///< N > 3: joint-rate damping in the null space of J_omega [1/s]
   bool angular_accel_feedforward = true;  ///< use the reference's omega-dot (the seed assumes it zero)
+  /// Computed torque: feed the model's joint friction forward (eq 72) at the reference joint rates.
+  bool friction_feedforward = true;
+  S friction_velocity = S(0.01);  ///< ... its Coulomb step smoothed as tanh(qd / this) [rad/s]
   /// On the first activation, go to the joints' zero pose (camera level and forward, what a
   /// gimbal does at power-up) and lock there; else lock where the camera hangs.
   bool recenter_on_start = true;
@@ -134,6 +137,7 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (bad(c.max_pose_rate) || c.max_pose_rate <= S(0)) return "max_pose_rate: must be positive";
   if (bad(c.max_integral_accel) || c.max_integral_accel <= S(0)) return "max_integral_accel: must be positive";
   if (bad(c.jacobian_damping) || c.jacobian_damping < S(0)) return "jacobian_damping: must be >= 0";
+  if (bad(c.friction_velocity) || c.friction_velocity <= S(0)) return "friction_velocity: must be positive";
   if (bad(c.jacobian_threshold) || c.jacobian_threshold < S(0)) return "jacobian_threshold: must be >= 0";
   const EstimatorConfig<S>& e = c.estimator;
   if (bad(e.crossover_hz) || e.crossover_hz <= S(0) || e.crossover_hz > c.rate_hz / S(20))

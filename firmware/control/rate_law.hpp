@@ -58,6 +58,8 @@ template <typename S, int N> class RateController {
     null_damping_ = c.null_space_damping;
     max_integral_ = c.max_integral_accel;
     feedforward_ = c.angular_accel_feedforward;
+    friction_ = c.friction_feedforward;
+    friction_velocity_ = c.friction_velocity;
     dt_ = S(1) / c.rate_hz;
     // The baseline's constant axis inertias: diag M at the zero pose (what a tuner identifies).
     axis_inertia_ = mass_matrix<S, N>(model, data, VecN<S, N>::Zero()).diagonal();
@@ -97,11 +99,22 @@ template <typename S, int N> class RateController {
       Vec3<S> nu = gains_.kp * e + ki_int;  // desired tool angular acceleration (eq 112)
       if (feedforward_) nu += w_c_dot;
       // qdd = J^-1 (w_t-dot - J-dot qd - d/dt(R_0t^T w_0)) (eq 104 solved), then
-      // tau = M qdd + c + g (+ friction) = h~ + M~ w_t-dot (eq 107-109) in one RNEA pass.
+      // tau = M qdd + c + g = h~ + M~ w_t-dot (eq 107-109) in one RNEA pass.
       VecN<S, N> qdd = Jinv * (nu - Jd * qd - base_term);
       if constexpr (N > 3) qdd -= null_damping_ * (qd - Jinv * (J * qd));
       out_.qdd = qdd;
-      out_.unlimited = rnea<S, N>(model, data, base, q, qd, qdd);
+      // rnea() adds the model's friction at the measured rates, sign(qd) included: at rest that is
+      // a bang-bang Coulomb term that kept the camera in a 20 Hz, 0.01 deg limit cycle. Take it
+      // out again and feed friction forward at the reference rates instead.
+      out_.unlimited = rnea<S, N>(model, data, base, q, qd, qdd) - friction_torque<S, N>(model, qd);
+      if (friction_) {
+        // Joint friction (eq 72's tau_f), fed forward at the joint rates that realise the command,
+        // qd_ref = J# (w_c - R_0t^T w_0) (eq 102 solved), not at the measured ones: a resting joint
+        // then gets no chatter, and the Coulomb step is smoothed over friction_velocity.
+        const VecN<S, N> qd_ref = Jinv * (w_c - data.tool.R.transpose() * w0);
+        for (int i = 0; i < N; ++i)
+          out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * std::tanh(qd_ref(i) / friction_velocity_);
+      }
       out_.saturated = limit();
       if (!out_.saturated) integral_ = integral;  // conditional integration (anti-windup)
     } else {
@@ -147,7 +160,8 @@ template <typename S, int N> class RateController {
   Gains<S> gains_{};
   VecN<S, N> limit_ = VecN<S, N>::Zero(), axis_inertia_ = VecN<S, N>::Ones();
   S lambda_ = S(0), w0_ = S(0), null_damping_ = S(0), max_integral_ = S(0), dt_ = S(0.001);
-  bool feedforward_ = true;
+  bool feedforward_ = true, friction_ = true;
+  S friction_velocity_ = S(0.01);
   Vec3<S> integral_ = Vec3<S>::Zero();
   VecN<S, N> joint_integral_ = VecN<S, N>::Zero();
   RateOutput<S, N> out_{};

@@ -245,6 +245,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   cc.rate_law = law == "pid_only" ? control::RateLaw::pid_only : control::RateLaw::computed_torque;
   for (int i = 0; i < N; ++i) cc.torque_limit(i) = S(sc.torque_limit.at(std::size_t(i)));
   cc.angular_accel_feedforward = sc.angular_accel_feedforward;
+  cc.friction_feedforward = sc.friction_feedforward;
   cc.estimator.crossover_hz = S(sc.crossover_hz);
   cc.estimator.bias_crossover_hz = S(sc.bias_crossover_hz);
   cc.estimator.accel_gate = S(sc.accel_gate);

@@ -199,6 +199,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     sc.pose_bandwidth_hz = t->number("pose_bandwidth_hz", sc.pose_bandwidth_hz, 0, kHuge, true);
     sc.torque_limit = t->per_joint("torque_limit", sc.torque_limit, 0, kHuge, true);
     sc.angular_accel_feedforward = t->boolean("angular_accel_feedforward", sc.angular_accel_feedforward);
+    sc.friction_feedforward = t->boolean("friction_feedforward", sc.friction_feedforward);
     sc.fault_action = t->choice("fault_action", sc.fault_action, {"torque_off", "hold"});
     sc.auto_recover = t->boolean("auto_recover", sc.auto_recover);
     sc.recovery_time = t->number("recovery_time", sc.recovery_time, 0, 1e4);

@@ -78,7 +78,7 @@ struct Scenario {
   std::string rate_law = "computed_torque", pose_law = "tool";
   double rate_natural_frequency_hz = 30, rate_damping = 0.8, pose_bandwidth_hz = 6;
   PerJoint torque_limit{{1.5}};
-  bool angular_accel_feedforward = true;
+  bool angular_accel_feedforward = true, friction_feedforward = true;
   std::string fault_action = "torque_off";
   bool auto_recover = false;
   double recovery_time = 0.5, imu_timeout = 0.005, joint_timeout = 0.005;

@@ -91,6 +91,82 @@ TYPED_TEST(RateLawTest, ComputedTorqueGivesTheCommandedToolAcceleration) {
   this->RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
+// Computed torque feeds the model's joint friction forward at the reference joint rates
+// qd_ref = J^-1 (w_c - R_0t^T w_0), viscous qd_ref + coulomb tanh(qd_ref / friction_velocity),
+// checked against the same law on the frictionless model; never at the measured rates, so the
+// sign of a resting joint's measured rate does not flip the torque (the core's rnea(), used as
+// the positive control, flips it by 2 coulomb).
+TYPED_TEST(RateLawTest, FrictionIsFedForwardAtTheReferenceRatesWithoutChatter) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(29 + N);
+  test::ModelOptions opt;
+  opt.friction = true;
+  const double tol = std::is_same_v<S, float> ? 2e-4 : 1e-10;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Model<double, N> md = test::through<S, N>(test::random_model<N>(rng, opt));
+    Model<double, N> md0 = md;
+    md0.viscous.setZero();
+    md0.coulomb.setZero();
+    const Model<S, N> m = md.template cast<S>(), m0 = md0.template cast<S>();
+    test::State<double, N> st = test::through<S, N>(test::random_state<N>(rng));
+    st.base.twist.template tail<3>().setZero();
+    ControllerConfig<S, N> c;
+    c.torque_limit.setConstant(S(1e6));
+    c.jacobian_threshold = S(0);
+    Data<S, N> data, data0;
+    RateController<S, N> law, law0;
+    law.configure(c, m, data);
+    law0.configure(c, m0, data0);
+    const Vec3<S> wc = rng.vec3(-0.2, 0.2).cast<S>(), wt = rng.vec3(-0.2, 0.2).cast<S>();
+    const BaseMotion<S> base{st.base.pose.template cast<S>(), st.base.twist.template cast<S>(),
+                             st.base.twist_dot.template cast<S>()};
+    const VecN<S, N> q = st.q.template cast<S>(), qd = st.qd.template cast<S>();
+    kinematics<S, N>(m, data, q);
+    kinematics<S, N>(m0, data0, q);
+    const RateOutput<S, N>& out = law.compute(m, data, base, q, qd, wc, Vec3<S>::Zero(), wt);
+    if (out.manipulability < S(0.2)) continue;
+    const VecN<double, N> t = out.unlimited.template cast<double>();
+    const VecN<double, N> t0 = law0.compute(m0, data0, base, q, qd, wc, Vec3<S>::Zero(), wt).unlimited.template cast<double>();
+    // The reference rates, independently: double kinematics, the exact (N = 3) or minimum-norm
+    // (N > 3) inverse.
+    Data<double, N> dd;
+    forward_kinematics<double, N>(md, dd, st.q);
+    body_jacobian<double, N>(md, dd);
+    const Mat3N<double, N> J = dd.body_jacobian.template topRows<3>();
+    const Vec3<double> w0_tool = dd.tool.R.transpose() * st.base.twist.template head<3>();
+    const Vec3<double> w_rel = wc.template cast<double>() - w0_tool;
+    VecN<double, N> qd_ref;
+    if constexpr (N <= 3)
+      qd_ref = (J.transpose() * J).inverse() * J.transpose() * w_rel;
+    else
+      qd_ref = J.transpose() * (J * J.transpose()).inverse() * w_rel;
+    for (int i = 0; i < N; ++i) {
+      const double f = md.viscous(i) * qd_ref(i) + md.coulomb(i) * std::tanh(qd_ref(i) / double(c.friction_velocity));
+      EXPECT_NEAR(t(i) - t0(i), f, tol * std::max(1.0, std::abs(t(i)))) << "trial " << trial << " joint " << i;
+    }
+  }
+  // A resting joint: the measured rate's sign does not matter.
+  const Model<S, N> m = test::random_model<N>(rng, opt).template cast<S>();
+  ControllerConfig<S, N> c;
+  c.torque_limit.setConstant(S(1e6));
+  Data<S, N> data;
+  RateController<S, N> law;
+  law.configure(c, m, data);
+  const VecN<S, N> q = VecN<S, N>::Zero();
+  VecN<S, N> qd = VecN<S, N>::Constant(S(1e-6));
+  const BaseMotion<S> base{};
+  kinematics<S, N>(m, data, q);
+  const VecN<S, N> up = law.compute(m, data, base, q, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
+  law.reset();
+  const VecN<S, N> down = law.compute(m, data, base, q, VecN<S, N>(-qd), Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
+  EXPECT_LT((up - down).norm(), S(1e-4) * std::max(S(1), up.norm()));
+  // Positive control: inverse dynamics at the measured rates flips by 2 coulomb.
+  const VecN<S, N> r_up = rnea<S, N>(m, data, base, q, qd, VecN<S, N>::Zero());
+  const VecN<S, N> r_down = rnea<S, N>(m, data, base, q, VecN<S, N>(-qd), VecN<S, N>::Zero());
+  EXPECT_GT((r_up - r_down).norm(), S(1.9) * m.coulomb.norm());
+}
+
 TYPED_TEST(RateLawTest, DampedInverseIsExactAwayFromSingularitiesAndBoundedAtThem) {
   using S = typename TypeParam::Scalar;
   constexpr int N = TypeParam::n;

@@ -89,6 +89,19 @@ TEST(Runner, FloatAndDoubleAgree) {
 }
 #endif
 
+// The analysis scenarios (docs/performance.md) are not run here (they are measurements, not
+// regressions), but they must stay valid files with a loadable model.
+TEST(Scenario, AnalysisScenariosLoad) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kSource + "/sim/scenarios/analysis"))
+    if (e.path().extension() == ".toml") {
+      const sil::Scenario sc = sil::load_scenario(e.path().string());
+      EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(e.path()).parent_path() / sc.model)) << e.path();
+      ++n;
+    }
+  EXPECT_GE(n, 2);
+}
+
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(kSource + "/sim/scenarios"))
