@@ -1,5 +1,13 @@
-# hal/: the interfaces the loop talks to (freestanding, header-only) and, with issue 4, the
-# protocol codecs and CAN backends.
+# hal/: the interfaces the loop talks to (freestanding, header-only), the CAN frame and the
+# protocol codecs (hal/protocols/, freestanding, header-only), and later the CAN backends.
 add_library(gimbal_hal INTERFACE)
 target_include_directories(gimbal_hal INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimbal_hal INTERFACE Eigen3::Eigen)
+
+# The codecs need nothing but the standard headers; include as "protocols/mit.hpp" etc.
+add_library(gimbal_protocols INTERFACE)
+target_include_directories(gimbal_protocols INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+
+# Every codec template for float and double under the firmware flags (freestanding check).
+add_library(gimbal_protocols_instantiations STATIC protocols/instantiate.cpp)
+target_link_libraries(gimbal_protocols_instantiations PUBLIC gimbal_protocols PRIVATE gimbal_freestanding gimbal_warnings)
