@@ -17,7 +17,7 @@ function(gimbal_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
-foreach(dir core control sim sil host oracles cli)
+foreach(dir core control sim sil host oracles cli protocols fuzz)
   if(GIMBAL_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -1,5 +1,6 @@
 // `gimbal`: the host command-line tool. Each subcommand lives in its own file
 // (dynamics_command.cpp, ...) and registers itself here.
+#include "can_command.hpp"
 #include "dynamics_command.hpp"
 #include "sim_command.hpp"
 
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   gimbal::cli::CommandRun run;
   gimbal::cli::add_dynamics_command(app, run);
   gimbal::cli::add_sim_command(app, run);
+  gimbal::cli::add_can_command(app, run);
 
   CLI11_PARSE(app, argc, argv);
   try {

@@ -43,7 +43,7 @@ struct Transfer {
 
 inline std::vector<Transfer> dronecan_transfers(const std::string& name) {
   static const std::regex head(R"(^=== (V\d+) (.*)$)");
-  static const std::regex payload(R"(payload(?: \(\d+ bytes\))?: ([0-9A-Fa-f ]+)$)");
+  static const std::regex payload(R"(payload(?: \(\d+ bytes\))?:? ([0-9A-Fa-f ]+)$)");
   static const std::regex frame(R"(^\s*frame (\d+): id=0x([0-9A-Fa-f]+)\s+dlc=(\d+)\s+data: ([0-9A-Fa-f ]+)$)");
   std::vector<Transfer> out;
   for (const std::string& l : lines(name)) {
