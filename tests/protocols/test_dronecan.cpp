@@ -206,6 +206,35 @@ TYPED_TEST(DroneCan, RawImuFitsOneCanFdFrameWithoutTailArrayOptimisation) {
             true);
 }
 
+TYPED_TEST(DroneCan, MultiFrameCanFdTransferReassembles) {
+  using S = TypeParam;
+  RawImu<S> m = vector_raw_imu<S>();
+  m.covariance_len = 36;
+  for (std::size_t i = 0; i < 36; ++i) m.covariance[i] = S(i) / S(8);
+  std::uint8_t buf[128];
+  const std::size_t n = encode_raw_imu(m, false, buf, sizeof buf);
+  EXPECT_EQ(n, 120u);
+  CanFrame f[3];
+  ASSERT_EQ(encode_transfer(16, kRawImu, 42, 3, buf, n, true, f, 3), 2u);
+  EXPECT_EQ(f[0].len, 64);  // CRC + 61 payload bytes + tail
+  EXPECT_EQ(f[1].len, 64);  // 59 payload bytes, 4 of padding, tail
+  Rx rx(kGimbalTypes.data(), kGimbalTypes.size());
+  EXPECT_EQ(rx.accept(f[0], 1), RxResult::in_progress);
+  ASSERT_EQ(rx.accept(f[1], 2), RxResult::complete) << reject_name(rx.last_reject());
+  EXPECT_EQ(rx.transfer().len, 124u);
+  RawImu<S> back;
+  ASSERT_EQ(decode_raw_imu(rx.transfer().payload, rx.transfer().len, false, back), Reject::none);
+  EXPECT_EQ(back.covariance_len, 36);
+  for (std::size_t i = 0; i < 36; ++i) EXPECT_EQ(back.covariance[i], S(i) / S(8));
+  // A non-final CAN FD frame shorter than 64 bytes is refused.
+  CanFrame short_first = f[0];
+  short_first.len = 48;
+  short_first.data[47] = f[0].data[63];
+  Rx rx2(kGimbalTypes.data(), kGimbalTypes.size());
+  EXPECT_EQ(rx2.accept(short_first, 1), RxResult::rejected);
+  EXPECT_EQ(rx2.last_reject(), Reject::wrong_length);
+}
+
 TYPED_TEST(DroneCan, MessagesRoundTripForBothEncodings) {
   using S = TypeParam;
   std::mt19937 rng(5);

@@ -86,7 +86,7 @@ constexpr std::size_t frames_needed(std::size_t len, bool fd) {
 
 /// Splits a message transfer into frames (message frame ID, tail bytes, CRC for multi-frame
 /// transfers). CAN FD frames are padded with zeros before the tail byte up to the next FD
-/// length. Returns the number of frames written, 0 if they do not fit `capacity`.
+/// length; every frame but the last is full (8 or 64 bytes). Returns the number of frames written, 0 if they do not fit `capacity`.
 inline std::size_t encode_transfer(std::uint8_t priority, const DataType& type, std::uint8_t source,
                                    std::uint8_t transfer_id, const std::uint8_t* payload, std::size_t len, bool fd,
                                    hal::CanFrame* out, std::size_t capacity) {
@@ -94,9 +94,14 @@ inline std::size_t encode_transfer(std::uint8_t priority, const DataType& type, 
   if (n > capacity || source == 0 || source > 127) return 0;
   const std::size_t per_frame = fd ? 63 : 7;
   const std::uint32_t id = message_frame_id(priority, type.id, source);
-  // The byte stream: [crc lo, crc hi,] payload.
-  const std::uint16_t crc = crc_add(crc_seed(type.signature), payload, len);
+  // The byte stream: [crc lo, crc hi,] payload. On CAN FD the zero padding of the last frame
+  // is part of the stream, and so of the CRC (libcanard's calculateCRC does the same).
   const std::size_t stream_len = n == 1 ? len : len + 2;
+  std::uint16_t crc = crc_add(crc_seed(type.signature), payload, len);
+  if (fd && n > 1) {
+    const std::size_t last = stream_len - per_frame * (n - 1);
+    for (std::size_t i = last + 1; i < hal::fd_length_for(last + 1); ++i) crc = crc_add(crc, std::uint8_t{0});
+  }
   auto stream_byte = [&](std::size_t i) -> std::uint8_t {
     if (n == 1) return payload[i];
     if (i == 0) return static_cast<std::uint8_t>(crc);
@@ -244,8 +249,9 @@ template <std::size_t Sessions, std::size_t MaxPayload> class Receiver {
       return finish(*s, data_len);
     }
 
-    // Multi-frame: every frame but the last is full (8 bytes classic; CAN FD: at least 8).
-    if (!tail.end && (f.fd ? f.len < 8 : f.len != 8)) return Reject::wrong_length;
+    // Multi-frame: every frame but the last is full (8 bytes classic, 64 CAN FD), so the
+    // padding of a CAN FD transfer is in its last frame only.
+    if (!tail.end && f.len != (f.fd ? 64 : 8)) return Reject::wrong_length;
     if (tail.start) {
       if (data_len < 2) return Reject::wrong_length;
       if (tail.toggle) return Reject::toggle_error;
