@@ -9,6 +9,7 @@ packages=(
   liburdfdom-dev libconsole-bridge-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libmujoco-dev libqhull-dev liborocos-kdl-dev
   gnuplot-nox
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()
