@@ -1,7 +1,7 @@
 # Suites of the CAN protocol codecs (hal/protocols/): known-answer vectors (vectors/, copied
 # from the team's shared folder; see vectors/README.md), round trips for float and double,
 # malformed input with each reject reason counted.
-foreach(suite primitives motors dronecan)
+foreach(suite primitives motors dronecan allocation)
   gimbal_test(test_protocols_${suite} SOURCES test_${suite}.cpp LIBS gimbal_protocols LABELS protocols)
 endforeach()
 
