@@ -271,12 +271,10 @@ template <typename S, std::size_t N> class Bus {
   bool add(const Motor<S>& m) {
     if (count_ == N || m.can_id > hal::kMaxStandardId || m.master_id > hal::kMaxStandardId) return false;
     if (m.can_id == m.master_id) return false;
-    const int reply_id = m.variant == Variant::damiao ? (m.can_id & 0x0F) : (m.can_id & 0xFF);
     for (std::size_t i = 0; i < count_; ++i) {
       const Motor<S>& o = motors_[i];
       if (o.can_id == m.can_id || o.can_id == m.master_id || o.master_id == m.can_id) return false;
-      const int other_reply_id = o.variant == Variant::damiao ? (o.can_id & 0x0F) : (o.can_id & 0xFF);
-      if (o.master_id == m.master_id && (other_reply_id == reply_id || o.variant != m.variant)) return false;
+      if (o.master_id == m.master_id && (reply_byte(o) == reply_byte(m) || o.variant != m.variant)) return false;
     }
     motors_[count_++] = m;
     return true;
@@ -308,8 +306,7 @@ template <typename S, std::size_t N> class Bus {
       reply_id = true;
       const int id = reply_motor_id(f, m.variant);
       if (id < 0) return counters_.count(Reject::wrong_length);
-      const int expected = m.variant == Variant::damiao ? (m.can_id & 0x0F) : (m.can_id & 0xFF);
-      if (id != expected) continue;
+      if (id != reply_byte(m)) continue;
       out.motor = i;
       out.kind = Message<S>::Kind::reply;
       return counters_.count(decode_reply(f, m.variant, m.limits, out.reply));
@@ -320,6 +317,9 @@ template <typename S, std::size_t N> class Bus {
   const RejectCounters& counters() const { return counters_; }
 
  private:
+  /// The motor ID its replies carry in byte 0 (Damiao: the low nibble only).
+  static int reply_byte(const Motor<S>& m) { return m.variant == Variant::damiao ? (m.can_id & 0x0F) : (m.can_id & 0xFF); }
+
   std::array<Motor<S>, N> motors_{};
   std::size_t count_ = 0;
   RejectCounters counters_{};

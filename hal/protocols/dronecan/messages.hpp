@@ -133,6 +133,21 @@ void put_f16_array(BitWriter& w, bool tao, const std::array<S, Max>& items, std:
   for (std::size_t i = 0; i < count; ++i) put_f16(w, items[i]);
 }
 
+/// gimbal_id, Mode mode and a float16[4] quaternion: the head both camera_gimbal messages share.
+template <typename S> void put_gimbal_head(BitWriter& w, std::uint8_t gimbal_id, std::uint8_t mode, const std::array<S, 4>& q) {
+  w.write(gimbal_id, 8);
+  w.write(mode, 8);
+  for (const S x : q) put_f16(w, x);
+}
+template <typename S> bool get_gimbal_head(BitReader& r, std::uint8_t& gimbal_id, std::uint8_t& mode, std::array<S, 4>& q) {
+  std::uint64_t id = 0, m = 0;
+  bool ok = r.read(8, id) && r.read(8, m);
+  for (S& x : q) ok = ok && get_f16(r, x);
+  gimbal_id = static_cast<std::uint8_t>(id);
+  mode = static_cast<std::uint8_t>(m);
+  return ok;
+}
+
 }  // namespace detail
 
 // ---- NodeStatus ------------------------------------------------------------------------------
@@ -204,9 +219,7 @@ template <typename S> Reject decode_raw_imu(const std::uint8_t* p, std::size_t l
 
 template <typename S> std::size_t encode_angular_command(const AngularCommand<S>& m, std::uint8_t* out, std::size_t capacity) {
   BitWriter w(out, capacity);
-  w.write(m.gimbal_id, 8);
-  w.write(m.command_mode, 8);
-  for (const S x : m.quaternion_xyzw) detail::put_f16(w, x);
+  detail::put_gimbal_head(w, m.gimbal_id, m.command_mode, m.quaternion_xyzw);
   return w.overflow() ? 0 : w.byte_length();
 }
 
@@ -214,12 +227,7 @@ template <typename S> std::size_t encode_angular_command(const AngularCommand<S>
 template <typename S> Reject decode_angular_command(const std::uint8_t* p, std::size_t len, AngularCommand<S>& out) {
   BitReader r(p, len);
   AngularCommand<S> m;
-  std::uint64_t id = 0, mode = 0;
-  bool ok = r.read(8, id) && r.read(8, mode);
-  for (S& x : m.quaternion_xyzw) ok = ok && detail::get_f16(r, x);
-  if (!ok) return Reject::truncated;
-  m.gimbal_id = static_cast<std::uint8_t>(id);
-  m.command_mode = static_cast<std::uint8_t>(mode);
+  if (!detail::get_gimbal_head(r, m.gimbal_id, m.command_mode, m.quaternion_xyzw)) return Reject::truncated;
   if (m.command_mode > static_cast<std::uint8_t>(GimbalMode::orientation_body_frame)) return Reject::out_of_range;
   if (!detail::all_finite(m.quaternion_xyzw)) return Reject::not_finite;
   out = m;
@@ -230,9 +238,7 @@ template <typename S>
 std::size_t encode_gimbal_status(const GimbalStatus<S>& m, bool tao, std::uint8_t* out, std::size_t capacity) {
   if (m.covariance_len > 9) return 0;
   BitWriter w(out, capacity);
-  w.write(m.gimbal_id, 8);
-  w.write(m.command_mode, 8);
-  for (const S x : m.camera_orientation_in_body_frame_xyzw) detail::put_f16(w, x);
+  detail::put_gimbal_head(w, m.gimbal_id, m.command_mode, m.camera_orientation_in_body_frame_xyzw);
   detail::put_f16_array(w, tao, m.camera_orientation_in_body_frame_covariance, m.covariance_len);
   return w.overflow() ? 0 : w.byte_length();
 }
@@ -242,15 +248,11 @@ template <typename S>
 Reject decode_gimbal_status(const std::uint8_t* p, std::size_t len, bool tao, GimbalStatus<S>& out) {
   BitReader r(p, len);
   GimbalStatus<S> m;
-  std::uint64_t id = 0, mode = 0;
-  bool ok = r.read(8, id) && r.read(8, mode);
-  for (S& x : m.camera_orientation_in_body_frame_xyzw) ok = ok && detail::get_f16(r, x);
-  if (!ok) return Reject::truncated;
+  if (!detail::get_gimbal_head(r, m.gimbal_id, m.command_mode, m.camera_orientation_in_body_frame_xyzw))
+    return Reject::truncated;
   if (const Reject e = detail::get_f16_array(r, tao, m.camera_orientation_in_body_frame_covariance, m.covariance_len);
       e != Reject::none)
     return e;
-  m.gimbal_id = static_cast<std::uint8_t>(id);
-  m.command_mode = static_cast<std::uint8_t>(mode);
   if (m.command_mode > static_cast<std::uint8_t>(GimbalMode::geo_poi)) return Reject::out_of_range;
   if (!detail::all_finite(m.camera_orientation_in_body_frame_xyzw)) return Reject::not_finite;
   out = m;
