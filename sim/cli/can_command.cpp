@@ -157,8 +157,9 @@ bool all_hex(const std::string& s) {
 /// Parses one candump -l line; throws std::invalid_argument with the reason.
 LogFrame parse_line(const std::string& line) {
   std::istringstream s(line);
-  std::string stamp, iface, body, extra;
-  if (!(s >> stamp >> iface >> body) || (s >> extra))
+  std::string stamp, iface, body, direction, extra;
+  // candump -x adds a direction field: R (received) or T (transmitted).
+  if (!(s >> stamp >> iface >> body) || ((s >> direction) && direction != "R" && direction != "T") || (s >> extra))
     throw std::invalid_argument("expected '(SECONDS.MICROSECONDS) IFACE ID#DATA'");
   LogFrame f;
   if (stamp.size() < 3 || stamp.front() != '(' || stamp.back() != ')')

@@ -124,7 +124,7 @@ TEST(CliCanDecode, StandardIdsFollowTheOptions) {
       "(1700000000.000600) can0 02E#0000003F00000000\n"       // ODrive Set_Input_Torque 0.5, misc.txt
       "(1700000000.000700) can0 027#0800000000000000\n"       // ODrive Set_Axis_State CLOSED_LOOP
       "(1700000000.000800) can0 029#R\n"                      // ODrive encoder request
-      "(1700000000.000900) can0 021#0000000008000100\n";      // ODrive heartbeat
+      "(1700000000.000900) can0 021#0000000008000100 R\n";    // ODrive heartbeat (candump -x)
   CliRun r = decode(log, "--mit 1@0x11=dm4310-24v --gm6020 --odrive 1");
   ASSERT_EQ(r.status, 0) << r.err;
   ASSERT_EQ(r.lines.size(), 9u) << r.out << r.err;
