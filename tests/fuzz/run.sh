@@ -39,8 +39,10 @@ for t in "${targets[@]}"; do
       i=$((i + 1))
     done < "$here/seeds/$t.hex"
   fi
-  args=(-max_total_time="$seconds" -print_final_stats=1 -artifact_prefix="$build/findings/$t-")
-  [ "$seconds" = 0 ] && args=(-print_final_stats=1 -artifact_prefix="$build/findings/$t-")
+  # Inputs of a few dozen frames: longer ones add little coverage and cost many executions.
+  max_len=256; [ "$t" = fuzz_dronecan_receiver ] && max_len=1024
+  args=(-max_len=$max_len -print_final_stats=1 -artifact_prefix="$build/findings/$t-")
+  [ "$seconds" = 0 ] || args+=(-max_total_time="$seconds")
   echo "== $t"
   if ! "$build/$t" "${args[@]}" "${extra[@]}" "$corpus" "$seeds" 2> "$build/$t.log"; then
     status=1

@@ -27,8 +27,7 @@ class BitWriter {
     unsigned left = bits;
     while (left > 0) {
       const unsigned n = left >= 8 ? 8 : left;
-      const auto byte = static_cast<std::uint8_t>(value & 0xFFu);
-      put_msb_first(static_cast<std::uint8_t>(byte << (8 - n)), n);
+      put(static_cast<std::uint8_t>(value & ((1u << n) - 1u)), n);
       value >>= 8;
       left -= n;
     }
@@ -40,10 +39,17 @@ class BitWriter {
   bool overflow() const { return overflow_; }
 
  private:
-  void put_msb_first(std::uint8_t byte, unsigned n) {
-    for (unsigned i = 0; i < n; ++i, ++pos_) {
-      if ((byte & (0x80u >> i)) != 0) buf_[pos_ / 8] = static_cast<std::uint8_t>(buf_[pos_ / 8] | (0x80u >> (pos_ % 8)));
+  /// The n (1..8) low bits of v at the current position, most significant first.
+  void put(std::uint8_t v, unsigned n) {
+    const std::size_t b = pos_ / 8;
+    const unsigned o = static_cast<unsigned>(pos_ % 8);
+    if (o + n <= 8) {
+      buf_[b] = static_cast<std::uint8_t>(buf_[b] | (v << (8 - o - n)));
+    } else {  // straddles two bytes
+      buf_[b] = static_cast<std::uint8_t>(buf_[b] | (v >> (o + n - 8)));
+      buf_[b + 1] = static_cast<std::uint8_t>(buf_[b + 1] | (v << (16 - o - n)));
     }
+    pos_ += n;
   }
   std::uint8_t* buf_;
   std::size_t capacity_bits_;
@@ -62,14 +68,9 @@ class BitReader {
       return false;
     }
     value = 0;
-    unsigned done = 0;
-    while (done < bits) {
+    for (unsigned done = 0; done < bits; done += 8) {
       const unsigned n = bits - done >= 8 ? 8 : bits - done;
-      std::uint8_t byte = 0;
-      for (unsigned i = 0; i < n; ++i, ++pos_)
-        if ((buf_[pos_ / 8] & (0x80u >> (pos_ % 8))) != 0) byte = static_cast<std::uint8_t>(byte | (0x80u >> i));
-      value |= std::uint64_t(byte >> (8 - n)) << done;
-      done += n;
+      value |= std::uint64_t(get(n)) << done;
     }
     return true;
   }
@@ -84,6 +85,15 @@ class BitReader {
   bool truncated() const { return truncated_; }
 
  private:
+  /// The next n (1..8) bits, most significant first, right-aligned; the caller checked the length.
+  std::uint32_t get(unsigned n) {
+    const std::size_t b = pos_ / 8;
+    const unsigned o = static_cast<unsigned>(pos_ % 8);
+    std::uint32_t window = std::uint32_t(buf_[b]) << 8;
+    if (o + n > 8) window |= buf_[b + 1];  // inside the payload: o + n > 8 means bit pos_ + n - 1 is in byte b + 1
+    pos_ += n;
+    return (window >> (16 - o - n)) & ((1u << n) - 1u);
+  }
   const std::uint8_t* buf_;
   std::size_t len_bits_;
   std::size_t pos_ = 0;
