@@ -96,20 +96,12 @@ TYPED_TEST(Mit, DamiaoReplyVectorDecodes) {
   EXPECT_EQ(r.temperature_mos, std::stoi(v[7]));
   EXPECT_EQ(r.temperature_rotor, std::stoi(v[8]));
 
-  // Encoding the decoded reply gives the frame back, within one quantisation step per field
-  // (decode then truncating encode may land one count lower).
+  // Encoding the decoded reply gives the vector's frame back bit for bit (in general decode
+  // then truncating encode may land one count lower: the fuzz target allows that, not this).
   CanFrame again;
-  ASSERT_NE(mit::encode_reply<S>(0x11, mit::Variant::damiao, r, mit::dm4310_24v<S>(), again), mit::EncodeStatus::not_finite);
-  EXPECT_EQ(again.len, 8);
-  EXPECT_EQ(again.data[0], f.data[0]);
-  EXPECT_EQ(again.data[6], f.data[6]);
-  EXPECT_EQ(again.data[7], f.data[7]);
-  const auto p = [](const CanFrame& x) { return int(x.data[1]) << 8 | x.data[2]; };
-  const auto vel = [](const CanFrame& x) { return int(x.data[3]) << 4 | x.data[4] >> 4; };
-  const auto t = [](const CanFrame& x) { return (x.data[4] & 0xF) << 8 | x.data[5]; };
-  EXPECT_LE(std::abs(p(again) - p(f)), 1);
-  EXPECT_LE(std::abs(vel(again) - vel(f)), 1);
-  EXPECT_LE(std::abs(t(again) - t(f)), 1);
+  ASSERT_EQ(mit::encode_reply<S>(0x11, mit::Variant::damiao, r, mit::dm4310_24v<S>(), again), mit::EncodeStatus::ok);
+  EXPECT_EQ(again.id, 0x11u);
+  EXPECT_EQ(bytes_of(again), bytes_of(f));
 }
 
 TYPED_TEST(Mit, CommandsRoundTripWithinOneStepAndClampOutOfRange) {
