@@ -17,6 +17,14 @@ function(gimbal_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
+# Reference numerics of the core suites (Eigen's general inverse, eigen-solver, SVD), compiled
+# once instead of in every suite; same flags as the test executables.
+add_library(gimbal_test_numerics STATIC support/reference_numerics.cpp)
+target_link_libraries(gimbal_test_numerics PUBLIC Eigen3::Eigen PRIVATE gimbal_warnings)
+if(NOT GIMBAL_SANITIZE)
+  target_compile_options(gimbal_test_numerics PRIVATE -O1)
+endif()
+
 foreach(dir core control sim sil host oracles cli)
   if(GIMBAL_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

@@ -2,6 +2,12 @@
 # corrections). Each runs for float and double.
 foreach(suite lie sincos kinematics dynamics allocation seed_corrections)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.cpp)
-    gimbal_test(test_core_${suite} SOURCES test_${suite}.cpp LABELS core)
+    # The allocation suite defines EIGEN_RUNTIME_NO_MALLOC (tests/support/alloc_hook.hpp): it
+    # must not link Eigen code compiled without it.
+    if(suite STREQUAL "allocation")
+      gimbal_test(test_core_${suite} SOURCES test_${suite}.cpp LABELS core)
+    else()
+      gimbal_test(test_core_${suite} SOURCES test_${suite}.cpp LIBS gimbal_test_numerics LABELS core)
+    endif()
   endif()
 endforeach()

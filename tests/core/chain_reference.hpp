@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/dynamics.hpp"
+#include "../support/reference_numerics.hpp"
 #include "test_support.hpp"
 
 #include <array>
@@ -39,7 +40,7 @@ std::array<Vec6<double>, std::size_t(N)> com_twists(const Model<double, N>& m, c
     const auto k = static_cast<std::size_t>(i);
     const SE3<double> g = se3::from_matrix<double>(
         Mat4<double>(se3::matrix<double>(m.home[k]) * expm<4>(se3::hat<double>(Vec6<double>(m.screw.col(i) * q(i))))));
-    V[k] = se3::Ad<double>(g).inverse() * prev + m.screw.col(i) * qd(i);
+    V[k] = test::inverse(se3::Ad<double>(g)) * prev + m.screw.col(i) * qd(i);
     prev = V[k];
   }
   return V;

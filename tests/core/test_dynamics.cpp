@@ -12,11 +12,10 @@
 #include "chain_reference.hpp"
 #include "core/dynamics.hpp"
 #include "random_model.hpp"
+#include "../support/reference_numerics.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
-
-#include <Eigen/Eigenvalues>
 
 namespace {
 
@@ -42,10 +41,9 @@ template <> struct Tol<float> {
 constexpr double kStep = 1e-5;  // central-difference step [rad], [s]
 constexpr int kModels = 6, kStates = 6;
 
-/// Eigenvalues of a symmetric matrix (dynamic size: one instantiation for every N).
-Eigen::VectorXd eigenvalues(const Eigen::MatrixXd& M) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(M, Eigen::EigenvaluesOnly).eigenvalues();
-}
+/// Eigenvalues of a symmetric matrix (dynamic size: one instantiation for every N, compiled
+/// once in tests/support/reference_numerics.cpp).
+Eigen::VectorXd eigenvalues(const Eigen::MatrixXd& M) { return test::symmetric_eigenvalues(M); }
 
 template <typename S> BaseMotion<S> resting(const SE3<S>& pose) {
   BaseMotion<S> b;

@@ -8,6 +8,7 @@
 // and back); finite differences are always taken in double.
 #include "core/kinematics.hpp"
 #include "random_model.hpp"
+#include "../support/reference_numerics.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -65,7 +66,7 @@ template <int N> struct ToolFrameScrews {
   explicit ToolFrameScrews(const Model<double, N>& m) {
     SE3<double> g_it = m.tool;  // g_{i,t}(0)
     for (int i = N - 1; i >= 0; --i) {
-      A.col(i) = se3::Ad<double>(g_it).inverse() * m.screw.col(i);
+      A.col(i) = test::inverse(se3::Ad<double>(g_it)) * m.screw.col(i);
       g_it = m.home[static_cast<std::size_t>(i)] * g_it;
     }
     g0t0 = g_it;
@@ -159,7 +160,7 @@ TYPED_TEST(Kinematics, BodyJacobianIsEq8) {
       Mat6N<double, N> J;
       Mat4<double> tail = Mat4<double>::Identity();  // exp(A_{t_{i+1}} q_{i+1}) ... exp(A_{t_N} q_N)
       for (int i = N - 1; i >= 0; --i) {
-        J.col(i) = se3::Ad<double>(se3::from_matrix<double>(tail)).inverse() * t.A.col(i);
+        J.col(i) = test::inverse(se3::Ad<double>(se3::from_matrix<double>(tail))) * t.A.col(i);
         tail = test::expm<4>(se3::hat<double>(Vec6<double>(t.A.col(i) * qd(i)))) * tail;
       }
       Data<S, N> data;

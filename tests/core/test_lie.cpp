@@ -6,6 +6,7 @@
 // Float code is compared with references computed in double (finite differences in float
 // are useless): the double reference is evaluated at the float input cast back to double.
 #include "core/lie.hpp"
+#include "../support/reference_numerics.hpp"
 #include "random_model.hpp"
 #include "test_support.hpp"
 
@@ -256,8 +257,8 @@ TYPED_TEST(Lie, AdjointIdentities) {
     const Vec6<S> V = to<S>(rng.vec6(-2, 2)), W = to<S>(rng.vec6(-2, 2));
     EXPECT_TRUE(near(Mat6<S>(se3::Ad<S>(a) * se3::Ad<S>(b)), se3::Ad<S>(a * b), Tol<S>::algebra));
     const Mat6<double> Ad_a = se3::Ad<S>(a).template cast<double>();
-    EXPECT_TRUE(near(se3::Ad<S>(a.inverse()), Mat6<double>(Ad_a.inverse()), Tol<S>::algebra));
-    EXPECT_TRUE(near(se3::Ad_inverse<S>(a), Mat6<double>(Ad_a.inverse()), Tol<S>::algebra));
+    EXPECT_TRUE(near(se3::Ad<S>(a.inverse()), test::inverse(Ad_a), Tol<S>::algebra));
+    EXPECT_TRUE(near(se3::Ad_inverse<S>(a), test::inverse(Ad_a), Tol<S>::algebra));
     EXPECT_TRUE(near(Mat6<S>(se3::Ad_inverse<S>(a) * se3::Ad<S>(a)), Mat6<S>::Identity(), Tol<S>::algebra));
     const Mat4<S> G = se3::matrix<S>(a), Gi = se3::matrix<S>(a.inverse());
     EXPECT_TRUE(near(Mat4<S>(G * se3::hat<S>(V) * Gi), se3::hat<S>(Vec6<S>(se3::Ad<S>(a) * V)), Tol<S>::algebra));
@@ -277,7 +278,7 @@ TYPED_TEST(Lie, MatrixFreeActionsEqualMatrices) {
     const Vec6<S> V = to<S>(rng.vec6(-2, 2)), F = to<S>(rng.vec6(-2, 2));
     const Vec6<double> Vd = V.template cast<double>(), Fd = F.template cast<double>();
     const Mat6<double> A = se3::Ad<S>(g).template cast<double>();
-    const Mat6<double> Ai = A.inverse();
+    const Mat6<double> Ai = test::inverse(A);
     EXPECT_TRUE(near(se3::Ad_apply<S>(g, V), Vec6<double>(A * Vd), Tol<S>::algebra));
     EXPECT_TRUE(near(se3::Ad_inverse_apply<S>(g, V), Vec6<double>(Ai * Vd), Tol<S>::algebra));
     EXPECT_TRUE(near(se3::Ad_inverse_transpose_apply<S>(g, F), Vec6<double>(Ai.transpose() * Fd), Tol<S>::algebra));

@@ -5,14 +5,11 @@
 // and 6N x 6N matrices in double, from the model's primary parameters only.
 #include "chain_reference.hpp"
 #include "core/dynamics.hpp"
+#include "../support/reference_numerics.hpp"
 #include "random_model.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include <array>
 
@@ -53,7 +50,7 @@ template <int N> struct Pass {
 };
 Mat6<double> carry_matrix(const SE3<double>& g, Carry c) {
   const Mat6<double> Ad = se3::Ad<double>(g);
-  return c == Carry::corrected ? Mat6<double>(Ad.inverse().transpose()) : Mat6<double>(Ad.transpose());
+  return c == Carry::corrected ? Mat6<double>(test::inverse(Ad).transpose()) : Mat6<double>(Ad.transpose());
 }
 template <int N> Pass<N> reference_pass(const Model<double, N>& m, const State<double, N>& s, Carry carry) {
   Pass<N> r;
@@ -64,7 +61,7 @@ template <int N> Pass<N> reference_pass(const Model<double, N>& m, const State<d
     const Vec6<double> Ai = m.screw.col(i);
     r.joint[k] = se3::from_matrix<double>(
         Mat4<double>(se3::matrix<double>(m.home[k]) * test::expm<4>(se3::hat<double>(Vec6<double>(Ai * s.q(i))))));
-    const Mat6<double> Adi = se3::Ad<double>(r.joint[k]).inverse();
+    const Mat6<double> Adi = test::inverse(se3::Ad<double>(r.joint[k]));
     V = Adi * V + Ai * s.qd(i);
     A = Adi * A + se3::ad<double>(V) * Ai * s.qd(i) + Ai * s.qdd(i);
     r.V[k] = V;
@@ -126,7 +123,7 @@ TYPED_TEST(SeedCorrections, C1_ChildWrenchCarriedByAdInverseTranspose) {
         const auto k = static_cast<std::size_t>(i);
         const SE3<double>& g = good.joint[k + 1];
         const Vec6<double>& Fc = good.F[k + 1];
-        const double child = Fc.dot(Vec6<double>(se3::Ad<double>(g).inverse() * good.V[k]));
+        const double child = Fc.dot(Vec6<double>(test::inverse(se3::Ad<double>(g)) * good.V[k]));
         const double parent_good = Vec6<double>(carry_matrix(g, Carry::corrected) * Fc).dot(good.V[k]);
         const double parent_bad = Vec6<double>(carry_matrix(g, Carry::printed) * Fc).dot(good.V[k]);
         scale = std::max(scale, std::abs(child));
@@ -163,9 +160,9 @@ TYPED_TEST(SeedCorrections, C2_SIsNilpotentAndLIsItsResolvent) {
                G = MatrixXd::Zero(n6, n6);
       for (int i = 0; i < N; ++i) {
         const auto k = static_cast<std::size_t>(i);
-        if (i > 0) Sm.block<6, 6>(6 * i, 6 * (i - 1)) = se3::Ad<double>(g0[k - 1].inverse() * g0[k]).inverse();
+        if (i > 0) Sm.block<6, 6>(6 * i, 6 * (i - 1)) = test::inverse(se3::Ad<double>(g0[k - 1].inverse() * g0[k]));
         for (int j = 0; j <= i; ++j)
-          L.block<6, 6>(6 * i, 6 * j) = se3::Ad<double>(g0[std::size_t(j)].inverse() * g0[k]).inverse();
+          L.block<6, 6>(6 * i, 6 * j) = test::inverse(se3::Ad<double>(g0[std::size_t(j)].inverse() * g0[k]));
         A.block<6, 1>(6 * i, i) = md.screw.col(i);
         G.block<6, 6>(6 * i, 6 * i) = link_inertia<double, N>(md, i);
       }
@@ -176,12 +173,12 @@ TYPED_TEST(SeedCorrections, C2_SIsNilpotentAndLIsItsResolvent) {
       }
       EXPECT_TRUE(P.isZero(0.0)) << "S^N must vanish exactly";
       EXPECT_GT(test::max_abs(MatrixXd(Sm.transpose())), 0.1) << "S^T = 0 as printed";
-      const MatrixXd resolvent = (MatrixXd::Identity(n6, n6) - Sm).inverse();
+      const MatrixXd resolvent = test::inverse(MatrixXd(MatrixXd::Identity(n6, n6) - Sm));
       EXPECT_TRUE(near(resolvent, sum, Tol<double>::holds));
       EXPECT_TRUE(near(resolvent, L, Tol<double>::holds));
       // eq 67 against the library's twists (joint frames {J_i} -> COM frames by Ad_{T_i})
       Eigen::VectorXd Vbase = Eigen::VectorXd::Zero(n6);
-      Vbase.head<6>() = se3::Ad<double>(g0[0]).inverse() * sd.base.twist;
+      Vbase.head<6>() = test::inverse(se3::Ad<double>(g0[0])) * sd.base.twist;
       const Eigen::VectorXd V = L * (A * sd.qd + Vbase);
       Data<S, N> data;
       rnea<S, N>(ms, data, ss.base, ss.q, ss.qd, ss.qdd);
@@ -377,7 +374,7 @@ TYPED_TEST(SeedCorrectionsLie, C6_AngularJacobianSingularInGimbalLock) {
     forward_kinematics<S, 3>(m, data, Vec3<S>(S(yaw), S(roll), S(pitch)));
     body_jacobian<S, 3>(m, data);
     const Mat3<double> Jw = angular_jacobian<S, 3>(data).template cast<double>();
-    return Eigen::JacobiSVD<Mat3<double>>(Jw).singularValues().minCoeff();
+    return test::singular_values(Jw).minCoeff();
   };
   Rng rng(650);
   for (int n = 0; n < 20; ++n) {
@@ -404,9 +401,9 @@ TYPED_TEST(SeedCorrectionsLie, C7_EigenvectorsMayFormAReflection) {
   int improper = 0;
   for (int n = 0; n < 200; ++n) {
     const Mat3<S> Ic = rng.spd3(1e-3, 5e-3).template cast<S>();
-    const Eigen::SelfAdjointEigenSolver<Mat3<S>> eig(Ic);
-    Mat3<S> P = eig.eigenvectors();
-    const Mat3<S> Lambda = eig.eigenvalues().asDiagonal();
+    const test::SymmetricEigen3<S> eig = test::symmetric_eigen(Ic);
+    Mat3<S> P = eig.vectors;
+    const Mat3<S> Lambda = eig.values.asDiagonal();
     EXPECT_TRUE(near(Mat3<S>(P * Lambda * P.transpose()), Ic, Tol<S>::holds, 1e-3));
     if (P.determinant() > S(0)) continue;
     ++improper;
