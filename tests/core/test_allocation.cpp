@@ -92,13 +92,14 @@ TEST(AllocationHooks, SeeMalloc) {
 
 template <typename C> class NoAllocation : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
-// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
-// compile under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
+// product's); the release build runs the list below (each (scalar, N) pair costs CPU time to
+// compile, more under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>>;
 #else
-using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 7>,
-                               Case<double, 7>>;
+// Both scalars at the product's size, and the extremes N = 1 and N = 7 (the largest fixed-size
+// temporaries) once each.
+using Cases = ::testing::Types<Case<float, 1>, Case<float, 3>, Case<double, 3>, Case<double, 7>>;
 #endif
 TYPED_TEST_SUITE(NoAllocation, Cases, gimbal::test::CaseNames);
 

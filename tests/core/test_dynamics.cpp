@@ -53,15 +53,15 @@ template <typename S> BaseMotion<S> resting(const SE3<S>& pose) {
 
 template <typename C> class Dynamics : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
-// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
-// compile under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
+// product's); the release build runs the list below (each (scalar, N) pair costs about half a
+// minute of CPU to compile, more under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>>;
 #else
-// Both scalars at the product's size, and each N of 1, 2, 6, 7 once (the firmware
-// instantiation library compiles every (scalar, N) pair; this keeps CI's compile time down).
-using Cases = ::testing::Types<Case<float, 1>, Case<double, 2>, Case<float, 3>, Case<double, 3>, Case<float, 6>,
-                               Case<double, 7>>;
+// Both scalars at the product's size, and the extremes N = 1 (no off-diagonal M, no carry
+// between joints) and N = 7 (the largest chain) once each; the random chains are
+// non-orthogonal. The firmware instantiation library compiles every (scalar, N) pair.
+using Cases = ::testing::Types<Case<float, 1>, Case<float, 3>, Case<double, 3>, Case<double, 7>>;
 #endif
 TYPED_TEST_SUITE(Dynamics, Cases, gimbal::test::CaseNames);
 

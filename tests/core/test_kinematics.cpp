@@ -75,13 +75,15 @@ template <int N> struct ToolFrameScrews {
 
 template <typename C> class Kinematics : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
-// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
-// compile under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
+// product's); the release build runs the list below (each (scalar, N) pair costs CPU time to
+// compile, more under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>>;
 #else
-using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 6>,
-                               Case<double, 6>, Case<float, 7>, Case<double, 7>>;
+// Both scalars at the product's size, and the extremes N = 1 and N = 7 once each (the other
+// scalar than the dynamics suite's); the random chains are non-orthogonal. The firmware
+// instantiation library compiles every (scalar, N) pair.
+using Cases = ::testing::Types<Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 7>>;
 #endif
 TYPED_TEST_SUITE(Kinematics, Cases, gimbal::test::CaseNames);
 

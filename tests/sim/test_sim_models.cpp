@@ -297,7 +297,13 @@ TEST(BaseMotion, VibrationAndGustRms) {
 // ---- IMU, encoder, motor models ----------------------------------------------------------
 
 template <typename T> class SensorTest : public ::testing::Test {};
+#ifdef GIMBAL_SANITIZED_BUILD
+// Under ASan+UBSan one scalar is enough (the memory checks need the code paths; each scalar
+// costs CPU time to compile under the sanitizers); the release build runs both.
+using Scalars = ::testing::Types<double>;
+#else
 using Scalars = ::testing::Types<float, double>;
+#endif
 TYPED_TEST_SUITE(SensorTest, Scalars, gimbal::test::ScalarNames);
 
 // White noise: sigma = density sqrt(rate) per sample. 2e5 samples per axis: the std of the

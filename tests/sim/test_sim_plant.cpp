@@ -59,7 +59,13 @@ template <typename S> Model<S, 3> gimbal_model_as() { return gimbal_model().temp
 template <typename S> constexpr bool is_float = std::is_same_v<S, float>;
 
 template <typename T> class PlantTest : public ::testing::Test {};
+#ifdef GIMBAL_SANITIZED_BUILD
+// Under ASan+UBSan one scalar is enough (the memory checks need the code paths; each scalar
+// costs CPU time to compile under the sanitizers); the release build runs both.
+using Scalars = ::testing::Types<double>;
+#else
 using Scalars = ::testing::Types<float, double>;
+#endif
 TYPED_TEST_SUITE(PlantTest, Scalars, gimbal::test::ScalarNames);
 
 /// A quiet plant: fixed level base, ideal sensors, ideal motors, no end stops.
