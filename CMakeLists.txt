@@ -14,7 +14,7 @@ option(GIMBAL_TESTS "Build the test suites" ON)
 option(GIMBAL_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(GIMBAL_ORACLES "Build the MuJoCo and KDL oracle cross-checks" ON)
 option(GIMBAL_SANITIZE "Build with ASan+UBSan, -fno-sanitize-recover" OFF)
-option(GIMBAL_INSTANTIATE "Compile every core algorithm for float and double, N = 1..7, under the firmware flags" ON)
+option(GIMBAL_INSTANTIATE "Compile every core algorithm for float and double, N = 1, 2, 3, 7, under the firmware flags" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 

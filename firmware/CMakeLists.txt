@@ -3,7 +3,7 @@ add_library(gimbal_core INTERFACE)
 target_include_directories(gimbal_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimbal_core INTERFACE Eigen3::Eigen)
 
-# Every member for float and double, N = 1..7, compiled under the freestanding flags
+# Every member for float and double, N = 1, 2, 3 and 7 (core/instantiate.inc), compiled under the freestanding flags
 # and EIGEN_NO_MALLOC (any heap use is a hard error at run time): both
 # instantiations always compile.
 if(GIMBAL_INSTANTIATE)

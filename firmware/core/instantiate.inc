@@ -1,4 +1,4 @@
-// Explicit instantiation of every core algorithm for GIMBAL_SCALAR and N = 1..7.
+// Explicit instantiation of every core algorithm for GIMBAL_SCALAR and N = 1, 2, 3, 7.
 // Included by instantiate_float.cpp and instantiate_double.cpp.
 #include "core/dynamics.hpp"
 
@@ -33,12 +33,12 @@ namespace gimbal {
                                                     const VecN<S, N>&, const VecN<S, N>&,          \
                                                     const Vec6<S>&);
 
+// N = 1, 2, 3 and 7: the single joint, the 2- and 3-axis gimbals and the largest chain. No
+// algorithm of firmware/core branches on N, so 4 to 6 add compile time to CI and no code path
+// (as in firmware/control/instantiate.cpp).
 GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 1)
 GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 2)
 GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 3)
-GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 4)
-GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 5)
-GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 6)
 GIMBAL_INSTANTIATE_N(GIMBAL_SCALAR, 7)
 #undef GIMBAL_INSTANTIATE_N
 
