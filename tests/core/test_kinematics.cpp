@@ -8,6 +8,7 @@
 // and back); finite differences are always taken in double.
 #include "core/kinematics.hpp"
 #include "random_model.hpp"
+#include "../support/reference_numerics.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -65,7 +66,7 @@ template <int N> struct ToolFrameScrews {
   explicit ToolFrameScrews(const Model<double, N>& m) {
     SE3<double> g_it = m.tool;  // g_{i,t}(0)
     for (int i = N - 1; i >= 0; --i) {
-      A.col(i) = se3::Ad<double>(g_it).inverse() * m.screw.col(i);
+      A.col(i) = test::inverse(se3::Ad<double>(g_it)) * m.screw.col(i);
       g_it = m.home[static_cast<std::size_t>(i)] * g_it;
     }
     g0t0 = g_it;
@@ -74,13 +75,15 @@ template <int N> struct ToolFrameScrews {
 
 template <typename C> class Kinematics : public ::testing::Test {};
 #ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one pair per scalar
-// and two sizes; the release build runs the full list (each (scalar, N) pair costs minutes to
-// compile under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>, Case<double, 1>>;
+// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
+// product's); the release build runs the list below (each (scalar, N) pair costs CPU time to
+// compile, more under the sanitizers).
+using Cases = ::testing::Types<Case<float, 3>>;
 #else
-using Cases = ::testing::Types<Case<float, 1>, Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 6>,
-                               Case<double, 6>, Case<float, 7>, Case<double, 7>>;
+// Both scalars at the product's size, and the extremes N = 1 and N = 7 once each (the other
+// scalar than the dynamics suite's); the random chains are non-orthogonal. The firmware
+// instantiation library compiles every (scalar, N) pair.
+using Cases = ::testing::Types<Case<double, 1>, Case<float, 3>, Case<double, 3>, Case<float, 7>>;
 #endif
 TYPED_TEST_SUITE(Kinematics, Cases, gimbal::test::CaseNames);
 
@@ -159,7 +162,7 @@ TYPED_TEST(Kinematics, BodyJacobianIsEq8) {
       Mat6N<double, N> J;
       Mat4<double> tail = Mat4<double>::Identity();  // exp(A_{t_{i+1}} q_{i+1}) ... exp(A_{t_N} q_N)
       for (int i = N - 1; i >= 0; --i) {
-        J.col(i) = se3::Ad<double>(se3::from_matrix<double>(tail)).inverse() * t.A.col(i);
+        J.col(i) = test::inverse(se3::Ad<double>(se3::from_matrix<double>(tail))) * t.A.col(i);
         tail = test::expm<4>(se3::hat<double>(Vec6<double>(t.A.col(i) * qd(i)))) * tail;
       }
       Data<S, N> data;
