@@ -6,6 +6,7 @@
 // plant's truth: the camera's world orientation against the one it had when scoring started.
 #include "emulate_command.hpp"
 
+#include "hal/lockstep.hpp"
 #include "hal/loopback_bus.hpp"
 #include "host/can_config.hpp"
 #include "sil/plant_setup.hpp"
@@ -98,6 +99,15 @@ void add_emulate_command(CLI::App& app, CommandRun& run) {
       ->each([opt](const std::string&) { opt->drivers_given = true; });
   sub->add_flag("--fd", opt->fd, "Built-in configuration: CAN FD bus (RawIMU in one frame)")
       ->each([opt](const std::string&) { opt->fd_given = true; });
+  sub->add_flag("--lockstep", opt->lockstep,
+                "SocketCAN: advance the plant one control period per answered sync of `gimbal-fw --lockstep` "
+                "(simulated time; a test harness, never with real devices)");
+  sub->add_option("--lockstep-timeout", opt->lockstep_timeout_s, "With --lockstep: give up after this many wall seconds without an answer")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--reply-us", opt->reply_us, "With --lockstep: when in the period the MIT replies leave [us]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   sub->add_option("--candump", opt->candump, "Write every frame on the bus into a candump -l log ('gimbal can decode' reads it)");
   sub->callback([opt, &run]() { run = [opt]() { return run_emulate(*opt, std::cout, std::cerr); }; });
 }
@@ -107,25 +117,26 @@ namespace {
 using Plant = sim::PlantSimulation<double, 3>;
 using Emu = sim::emulated::EmulatedGimbal<double, 3>;
 
-/// The plant-truth score of `gimbal emulate` (and the CAN SIL's can.hold_error_deg): from plant
-/// time start_s on, at every multiple of period_s, the angle between the camera's true world
-/// orientation and the one it had at start_s (lock mode holds that orientation).
+/// The plant-truth score of `gimbal emulate` (and the CAN SIL's can.hold_error_deg): at plant
+/// times start_s + k period_s before end_ns (the control ticks the CAN SIL scores), the angle
+/// between the camera's true world orientation and the one it had at start_s (lock mode holds
+/// that orientation).
 class HoldScore {
  public:
-  HoldScore(double start_s, double period_s)
+  HoldScore(double start_s, double period_s, hal::TimeNs end_ns)
       : start_ns_(hal::TimeNs(std::llround(start_s * 1e9))), period_ns_(std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(period_s * 1e9)))),
-        next_ns_(start_ns_) {}
+        end_ns_(end_ns), next_ns_(start_ns_) {}
   /// After every plant step: one sample per scoring instant passed (the current state).
   void sample(const Plant& plant) {
     const hal::TimeNs t = plant.now_ns();
-    if (t < next_ns_) return;
+    if (t < next_ns_ || next_ns_ >= end_ns_) return;
     const Mat3<double> Rt = plant.tool_pose_world().R;
     if (!started_) {
       R0_ = Rt;
       started_ = true;
     }
     const double e = so3::log<double>(Mat3<double>(Rt.transpose() * R0_)).norm() * 180.0 / 3.14159265358979323846;
-    while (next_ns_ <= t) {
+    while (next_ns_ <= t && next_ns_ < end_ns_) {
       errors_.push_back(e);
       next_ns_ += period_ns_;
     }
@@ -137,7 +148,7 @@ class HoldScore {
   }
 
  private:
-  hal::TimeNs start_ns_, period_ns_, next_ns_;
+  hal::TimeNs start_ns_, period_ns_, end_ns_, next_ns_;
   bool started_ = false;
   Mat3<double> R0_ = Mat3<double>::Identity();
   std::vector<double> errors_;
@@ -154,6 +165,9 @@ struct RunInfo {
   bool have_bus = false;
   std::uint64_t missed_deadlines = 0;
   double lateness_p99_us = 0, lateness_max_us = 0;
+  bool lockstep = false;
+  std::uint64_t periods = 0, resent_syncs = 0, stale_syncs = 0;
+  hal::lockstep::PortCounters port{};
 };
 
 int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& config, const std::string& config_name,
@@ -199,6 +213,15 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
                      {"error_frames", info.bus.error_frames}};
     else
       j["frames_on_bus"] = info.frames;
+    if (info.lockstep)
+      j["lockstep"] = {{"periods", info.periods},
+                       {"syncs_sent", info.port.syncs_sent},
+                       {"syncs_received", info.port.syncs_received},
+                       {"resent_syncs", info.resent_syncs},
+                       {"stale_syncs", info.stale_syncs},
+                       {"frames_held", info.port.held},
+                       {"frames_dropped", info.port.dropped},
+                       {"bad_syncs", info.port.bad_syncs}};
     if (info.realtime)
       j["timer"] = {{"missed_deadlines", info.missed_deadlines},
                     {"lateness_p99_us", info.lateness_p99_us},
@@ -207,7 +230,7 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
     return 0;
   }
   out << "emulated " << info.plant_seconds << " s of " << sc.name << " on " << o.bus << (config.bus.fd ? " (CAN FD)" : "")
-      << (info.realtime ? " in real time" : "") << " with " << config_name;
+      << (info.realtime ? " in real time" : "") << (info.lockstep ? " in lockstep" : "") << " with " << config_name;
   if (info.stopped_by != "duration") out << " (stopped by " << info.stopped_by << ")";
   if (info.have_bus) out << ": sent " << info.bus.tx_frames << " frames, received " << info.bus.rx_frames << " (dropped " << info.bus.rx_dropped << ")\n";
   else out << ": " << info.frames << " frames\n";
@@ -221,6 +244,10 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
   out << "  imu     node " << int(config.imu.node_id) << ": RawIMU " << emu.imu().raw_imu_transfers() << " transfers, NodeStatus "
       << emu.imu().node_status_transfers() << ", " << ic.tx_frames << " frames\n";
   out << "  bus     received " << emu.counters().rx_frames << ", unclaimed " << emu.counters().unclaimed << '\n';
+  if (info.lockstep)
+    out << "  lockstep " << info.periods << " periods, syncs sent " << info.port.syncs_sent << " (resent " << info.resent_syncs
+        << "), answered " << info.port.syncs_received << ", frames held " << info.port.held << ", dropped "
+        << info.port.dropped << '\n';
   if (info.realtime)
     out << "  timer   step " << info.step_ms << " ms, missed deadlines " << info.missed_deadlines << ", lateness p99 "
         << info.lateness_p99_us << " us, max " << info.lateness_max_us << " us; " << info.wall_seconds << " s wall\n";
@@ -231,6 +258,73 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
     out << "  camera vs held: not scored (the run ended before t = " << sc.startup << " s)\n";
   return 0;
 }
+
+#ifdef GIMBAL_HAVE_SOCKETCAN
+/// --lockstep (hal/lockstep.hpp): the plant moves one control period per sync the firmware
+/// answers, in the order of the in-process CAN SIL (sil/runner.cpp, CanStack): the firmware's
+/// frames of tick t are taken, the plant goes to t + reply (the MIT replies leave), then to
+/// t + dt (RawIMU), and sync(t + dt) asks for the next tick. An unanswered sync is sent again
+/// every 100 ms (the firmware may not be up yet); sync(-1) tells the firmware the run is over.
+int run_lockstep(const EmulateOptions& o, const sil::Scenario& sc, const Config& config, const std::string& config_name,
+                 Plant& plant, hal::CanBus& bus, const sim::emulated::GimbalOptions<double>& go, hal::TimeNs end,
+                 double control_hz, HoldScore& score, RunInfo& info, std::ostream& out, std::ostream& err) {
+  auto port = std::make_unique<hal::lockstep::Port<4096>>(bus, hal::lockstep::kFirmwareSyncId, hal::lockstep::kEmulatorSyncId);
+  Emu emu(config, plant, *port, go);
+  info.lockstep = true;
+  const auto dt = hal::TimeNs(std::llround(1e9 / control_hz));
+  const auto reply = hal::TimeNs(std::llround(o.reply_us * 1e3));
+  const auto timeout = hal::TimeNs(std::llround(o.lockstep_timeout_s * 1e9));
+  constexpr hal::TimeNs kResend = 100'000'000;
+  const hal::TimeNs t0 = hal::posix::monotonic_now_ns();
+  hal::TimeNs asked = plant.now_ns();
+  port->send_sync(asked);
+  hal::TimeNs sent_at = t0, heard_at = t0;
+  int rc = 0;
+  while (plant.now_ns() < end) {
+    if (hal::posix::ShutdownSignal::requested()) {
+      info.stopped_by = hal::posix::ShutdownSignal::signal_number() == SIGTERM ? "SIGTERM" : "SIGINT";
+      break;
+    }
+    hal::TimeNs t = 0;
+    const hal::lockstep::Pumped p = port->pump(10'000'000, t);
+    const hal::TimeNs wall = hal::posix::monotonic_now_ns();
+    if (p == hal::lockstep::Pumped::sync && t == asked) {
+      heard_at = wall;
+      port->release(asked);
+      if (reply > 0 && reply < dt) emu.step(asked + reply);
+      emu.step(std::min(end, asked + dt));
+      score.sample(plant);
+      ++info.periods;
+      asked = plant.now_ns();
+      if (asked >= end) break;
+      port->send_sync(asked);
+      sent_at = wall;
+      continue;
+    }
+    if (p == hal::lockstep::Pumped::sync) ++info.stale_syncs;
+    if (wall - heard_at > timeout) {
+      info.stopped_by = "firmware_quiet";
+      err << "gimbal emulate: --lockstep: no answer from the firmware for " << o.lockstep_timeout_s << " s at t = "
+          << double(asked) * 1e-9 << " s\n";
+      rc = 5;
+      break;
+    }
+    if (wall - sent_at > kResend) {
+      port->send_sync(asked);
+      ++info.resent_syncs;
+      sent_at = wall;
+    }
+  }
+  port->send_sync(-1);
+  info.wall_seconds = double(hal::posix::monotonic_now_ns() - t0) * 1e-9;
+  info.plant_seconds = double(plant.now_ns()) * 1e-9;
+  info.bus = bus.counters();
+  info.have_bus = true;
+  info.port = port->port_counters();
+  const int r = report(o, sc, config, config_name, emu, score, info, out);
+  return rc != 0 ? rc : r;
+}
+#endif
 
 }  // namespace
 
@@ -252,6 +346,10 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
   }
   if (!o.config.empty() && (o.drivers_given || o.fd_given)) {
     err << "gimbal emulate: --drivers and --fd describe the built-in configuration; with --config the file says it\n";
+    return 2;
+  }
+  if (o.lockstep && loopback) {
+    err << "gimbal emulate: --lockstep pairs with gimbal-fw on a SocketCAN interface; on the loopback use `gimbal sim --can-config`\n";
     return 2;
   }
   if (!loopback && !o.candump.empty()) {
@@ -298,7 +396,7 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
   const double step_ms = o.step_ms > 0 ? o.step_ms : (loopback ? 0.125 : 0.25);
   const auto step = std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(step_ms * 1e6)));
   const double control_hz = config.control_rate_hz > 0 ? config.control_rate_hz : sc.control_hz;
-  HoldScore score(sc.startup, 1.0 / control_hz);
+  HoldScore score(sc.startup, 1.0 / control_hz, end);
   RunInfo info;
   info.step_ms = step_ms;
 
@@ -332,6 +430,7 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
     return 4;
   }
   hal::posix::ShutdownSignal::install();
+  if (o.lockstep) return run_lockstep(o, sc, config, config_name, plant, *opened.bus, go, end, control_hz, score, info, out, err);
   Emu emu(config, plant, *opened.bus, go);
   info.realtime = true;
   // Plant time follows the monotonic clock from here, in whole steps on absolute deadlines: a

@@ -25,13 +25,19 @@ struct EmulateOptions {
   bool fd = false;               ///< CAN FD bus (RawIMU in one frame)
   std::string candump;           ///< write every frame on the bus as a candump -l log; empty: none
   bool json = false;             ///< print the summary as one JSON object
+  /// SocketCAN only: step the plant in lockstep with `gimbal-fw --lockstep` (hal/lockstep.hpp)
+  /// instead of the wall clock: one control period per sync the firmware answers.
+  bool lockstep = false;
+  double lockstep_timeout_s = 5;  ///< lockstep: give up after this long (wall) without an answer
+  double reply_us = 100;          ///< lockstep: when in the period the MIT replies leave (as `gimbal sim --reply-us`)
   bool drivers_given = false, fd_given = false;  ///< set by the parser: built-in configuration options used
 };
 
 void add_emulate_command(CLI::App& app, CommandRun& run);
 
 /// Exit status: 0 ran, 2 bad options, scenario, model or configuration, 3 the log could not be
-/// written, 4 the SocketCAN interface could not be opened.
+/// written, 4 the SocketCAN interface could not be opened, 5 lockstep: the firmware stopped
+/// answering before the end.
 int run_emulate(const EmulateOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace gimbal::cli

@@ -35,3 +35,6 @@ if(TARGET gimbal_socketcan)
     set_tests_properties(vcan_uml PROPERTIES LABELS vcan_harness RUN_SERIAL TRUE TIMEOUT 300)
   endif()
 endif()
+
+# The lockstep sync codec and Port (hal/lockstep.hpp) on the loopback.
+gimbal_test(test_lockstep SOURCES lockstep_test.cpp LIBS gimbal_hal LABELS can)

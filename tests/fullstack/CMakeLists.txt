@@ -1,13 +1,13 @@
 # The full-stack tests (docs/emulation.md):
 # - fullstack_sil_can (label sil): `gimbal sim --can-config` on the short hover, in-process;
 # - emulate_vcan (label vcan, inside UML): `gimbal emulate --can vcan0` alone for 1 s;
-# - fullstack_vcan (label vcan, opt-in: -DGIMBAL_FULLSTACK_VCAN=ON): `gimbal emulate --can vcan0`
-#   and the firmware as two real-time processes, plain and under a cangen flood, against the
-#   in-process run (run_fullstack.sh, check.py). Opt-in because User-Mode Linux on a loaded
-#   2-core machine does not pace two 500 Hz processes (docs/performance.md, "Full-stack SIL
-#   over CAN"). The firmware is gimbal-fw when this tree has it; otherwise a stand-in with the
-#   same loop and command line (fw_stub.cpp), built only then.
-option(GIMBAL_FULLSTACK_VCAN "Register the two-process full-stack test on vcan (inside UML)" OFF)
+# - fullstack_vcan (label vcan, inside UML): `gimbal emulate --can vcan0 --lockstep` and
+#   `gimbal-fw --lockstep` as two processes in simulated time (hal/lockstep.hpp), plain and under
+#   a cangen flood, against the in-process run (run_fullstack.sh, check.py);
+# - fullstack_vcan_realtime (label vcan, opt-in: -DGIMBAL_FULLSTACK_VCAN=ON): the same on the
+#   wall clock. Opt-in because User-Mode Linux on a loaded 2-core machine does not pace two
+#   500 Hz processes (docs/performance.md, "Full-stack SIL over CAN").
+option(GIMBAL_FULLSTACK_VCAN "Register the real-time two-process full-stack test on vcan (inside UML)" OFF)
 set(_fs ${CMAKE_CURRENT_SOURCE_DIR})
 if(TARGET gimbal)
   add_test(NAME fullstack_sil_can
@@ -22,20 +22,16 @@ if(TARGET gimbal AND TARGET gimbal_socketcan AND TARGET gimbal_posix)
                    --duration 1 --json)
   set_tests_properties(emulate_vcan PROPERTIES LABELS vcan TIMEOUT 30
                        PASS_REGULAR_EXPRESSION "\"raw_imu_transfers\":500.*\"realtime\":true.*\"tx_frames\":50[0-9]")
-  if(GIMBAL_FULLSTACK_VCAN)
-    find_package(CLI11 CONFIG REQUIRED)
-    find_package(nlohmann_json 3 REQUIRED)
-    if(TARGET gimbal-fw)
-      set(_fw $<TARGET_FILE:gimbal-fw>)
-    else()
-      add_executable(fullstack_fw_stub fw_stub.cpp)
-      target_link_libraries(fullstack_fw_stub PRIVATE gimbal_sil gimbal_drives gimbal_socketcan gimbal_posix gimbal_host
-                            CLI11::CLI11 nlohmann_json::nlohmann_json gimbal_warnings)
-      set(_fw $<TARGET_FILE:fullstack_fw_stub> --scenario ${_fs}/hover_short.toml)
-    endif()
+  if(TARGET gimbal-fw)
     add_test(NAME fullstack_vcan
              COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gimbal_vcan.toml
-                     ${CMAKE_CURRENT_BINARY_DIR}/run -- ${_fw})
-    set_tests_properties(fullstack_vcan PROPERTIES LABELS vcan TIMEOUT 90)
+                     ${CMAKE_CURRENT_BINARY_DIR}/run -- $<TARGET_FILE:gimbal-fw>)
+    set_tests_properties(fullstack_vcan PROPERTIES LABELS vcan TIMEOUT 100)
+    if(GIMBAL_FULLSTACK_VCAN)
+      add_test(NAME fullstack_vcan_realtime
+               COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gimbal_vcan.toml
+                       ${CMAKE_CURRENT_BINARY_DIR}/run_realtime -- $<TARGET_FILE:gimbal-fw>)
+      set_tests_properties(fullstack_vcan_realtime PROPERTIES LABELS vcan TIMEOUT 90 ENVIRONMENT FULLSTACK_REALTIME=1)
+    endif()
   endif()
 endif()

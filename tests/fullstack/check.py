@@ -1,11 +1,15 @@
 #!/usr/bin/env python3
 """The full-stack vcan test's verdict (run_fullstack.sh writes the JSON files into WORKDIR).
 
+Lockstep (the default; the summaries have a "lockstep" object):
 clean run: the emulator's plant-truth pointing error (camera vs the orientation held when
-scoring starts) equals the in-process CAN SIL's (can.hold_error_deg) within the tolerances
-below, and the firmware's tick count is within 1 % of duration x rate.
-flood run (when its files exist): the tick count again within 1 %, the peak error within the
-bound, and the rejects of the flood counted (firmware: unrouted; emulator: unclaimed).
+scoring starts) equals the in-process CAN SIL's (can.hold_error_deg) within LOCKSTEP_TOL (the
+two runs are the same computation in the same order; only the frames' receive stamps differ),
+every emulated period was one firmware tick, no frame was dropped.
+flood run (when its files exist): one tick per period again, the peak error within the bound,
+and the rejects of the flood counted (firmware: unrouted; emulator: unclaimed). cangen's random
+frames can hit a configured ID (a MIT reply with random data), so no equality there.
+Real time (FULLSTACK_REALTIME=1): the tolerances below, and ticks within 1 % of duration x rate.
 """
 import json
 import os
@@ -16,6 +20,7 @@ RMS_TOL = 0.010   # |rms(vcan) - rms(in-process)|
 MAX_TOL = 0.030   # |max(vcan) - max(in-process)|
 PEAK_BOUND = 0.2  # hover_short.toml expect.peak_error_deg, clean and flooded (in-process: 0.09)
 RATE_TOL = 0.01   # ticks within 1 % of duration x rate
+LOCKSTEP_TOL = 1e-6  # [deg] lockstep vs in-process, rms and max
 
 
 def load(work, name):
@@ -53,8 +58,21 @@ def main():
         e = emu["hold_error_deg"]
         print("%-5s vcan run      hold error rms %.5f  p99 %.5f  max %.5f deg over %d samples" %
               (tag, e["rms"], e["p99"], e["max"], emu["scored_samples"]))
-        ticks, rate, dur = find(fw, "ticks"), find(fw, "rate_hz"), find(fw, "duration_s")
-        if ticks is None or rate is None or dur is None:
+        ticks, rate, dur = find(fw, "ticks"), find(fw, "control_rate_hz") or find(fw, "rate_hz"), find(fw, "duration_s")
+        lockstep = "lockstep" in emu
+        if lockstep:
+            el, fl = emu["lockstep"], fw.get("lockstep", {})
+            print("      lockstep: %d periods, firmware %s ticks (%s s simulated, %.2f s wall, stopped by %s); "
+                  "syncs resent %d, repeated %s; frames dropped %d / %s" %
+                  (el["periods"], ticks, fl.get("simulated_s"), emu["wall_s"], fw.get("stopped_by"),
+                   el["resent_syncs"], fl.get("repeated_syncs"), el["frames_dropped"], fl.get("frames_dropped")))
+            if ticks != el["periods"]:
+                failures.append("%s: %s firmware ticks for %d emulated periods" % (tag, ticks, el["periods"]))
+            if el["frames_dropped"] != 0 or fl.get("frames_dropped", 0) != 0:
+                failures.append("%s: lockstep hold overflowed (frames dropped)" % tag)
+            if fw.get("stopped_by") != "peer_ended":
+                failures.append("%s: the firmware stopped by %s, not by the emulator's end" % (tag, fw.get("stopped_by")))
+        elif ticks is None or rate is None or dur is None:
             failures.append("%s: the firmware's summary has no ticks / rate_hz / duration_s" % tag)
         else:
             want = float(dur) * float(rate)
@@ -69,7 +87,11 @@ def main():
             failures.append("%s: nothing scored" % tag)
         if not e["max"] <= PEAK_BOUND:
             failures.append("%s: peak error %.4f deg > %.3f" % (tag, e["max"], PEAK_BOUND))
-        if tag == "clean":
+        if tag == "clean" and lockstep:
+            for k in ("rms", "max"):
+                if abs(e[k] - ref[k]) > LOCKSTEP_TOL:
+                    failures.append("clean: lockstep %s %.9f vs in-process %.9f: beyond %g deg" % (k, e[k], ref[k], LOCKSTEP_TOL))
+        elif tag == "clean":
             if abs(e["rms"] - ref["rms"]) > RMS_TOL:
                 failures.append("clean: rms %.5f vs in-process %.5f: beyond %.3f deg" % (e["rms"], ref["rms"], RMS_TOL))
             if abs(e["max"] - ref["max"]) > MAX_TOL:

@@ -1,7 +1,11 @@
 // gimbal-fw: the companion-board runtime (docs/runtime.md).
 //
 //   gimbal-fw --config gimbal.toml [--duration S] [--json] [--no-realtime] [--trigger imu|timer]
-//             [--interface IFACE]
+//             [--interface IFACE] [--lockstep [--lockstep-timeout S]]
+//
+// --lockstep is the test harness's mode (docs/emulation.md, "Lockstep"): ticks at the simulated
+// time of `gimbal emulate --lockstep`'s syncs instead of the wall clock; --duration is then in
+// simulated seconds. Never on a bus with real devices.
 //
 // Exit status: 0 after a clean stop (SIGINT, SIGTERM or the duration: zero torque sent, drives
 // disabled, summary printed), 1 bad command line, 2 the configuration or the model cannot be
@@ -14,6 +18,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <memory>
 #include <iostream>
 
 int main(int argc, char** argv) {
@@ -21,7 +26,8 @@ int main(int argc, char** argv) {
   CLI::App app{"gimbal-fw: the gimbal controller on a Linux companion board, CAN via SocketCAN"};
   std::string config_path, trigger, iface;
   double duration = 0;
-  bool json = false, no_realtime = false;
+  bool json = false, no_realtime = false, lockstep = false;
+  double lockstep_timeout = 5;
   app.add_option("--config", config_path, "gimbal.toml (docs/configuration.md)")->required();
   app.add_option("--duration", duration, "stop after SECONDS (default: run until SIGINT/SIGTERM)")
       ->check(CLI::Range(0.0, 1e9));
@@ -30,6 +36,13 @@ int main(int argc, char** argv) {
   app.add_option("--trigger", trigger, "tick on a timer (default) or on each RawIMU transfer (overrides [runtime].trigger)")
       ->check(CLI::IsMember({"timer", "imu"}));
   app.add_option("--interface", iface, "CAN interface (overrides bus.interface)");
+  app.add_flag("--lockstep", lockstep,
+               "test harness: tick on the syncs of `gimbal emulate --lockstep` at their simulated time "
+               "(--duration in simulated seconds); never with real devices")
+      ->excludes("--trigger");
+  app.add_option("--lockstep-timeout", lockstep_timeout, "with --lockstep: stop after this many wall seconds without a sync")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -87,8 +100,13 @@ int main(int argc, char** argv) {
                  "(tests/vcan/run_in_uml.sh, docs/can.md)\n";
     return 3;
   }
-  hal::posix::MonotonicClock clock;
-  runtime::Runtime rt(*opened.bus, clock, config, model, options);
+  hal::posix::MonotonicClock monotonic;
+  hal::lockstep::Clock simulated;
+  auto port = std::make_unique<runtime::LockstepPort>(*opened.bus, hal::lockstep::kEmulatorSyncId,
+                                                      hal::lockstep::kFirmwareSyncId);
+  hal::CanBus& bus = lockstep ? static_cast<hal::CanBus&>(*port) : *opened.bus;
+  hal::Clock& clock = lockstep ? static_cast<hal::Clock&>(simulated) : monotonic;
+  runtime::Runtime rt(bus, clock, config, model, options);
   if (!rt.error().empty()) {
     std::cerr << "gimbal-fw: " << rt.error() << "\n";
     return 2;
@@ -102,9 +120,13 @@ int main(int argc, char** argv) {
   }
   hal::posix::ShutdownSignal::install();
   std::cerr << "gimbal-fw: running on " << config.bus.interface.data() << " at " << config.control_rate_hz
-            << " Hz, trigger " << config.runtime.trigger << std::endl;
+            << " Hz, trigger " << (lockstep ? std::string("lockstep (simulated time)") : config.runtime.trigger) << std::endl;
   runtime::LoopStats stats;
-  runtime::run_loop(rt, *opened.bus, stats);
+  if (lockstep) {
+    runtime::run_lockstep(rt, *port, simulated, stats, static_cast<hal::TimeNs>(lockstep_timeout * 1e9));
+  } else {
+    runtime::run_loop(rt, *opened.bus, stats);
+  }
   if (json) {
     std::cout << runtime::summary_json(rt, stats, rts) << std::endl;
   } else {

@@ -274,15 +274,60 @@ void run_loop(Runtime& rt, hal::CanBus& bus, LoopStats& stats) {
   stats.duration_s = static_cast<double>(hal::posix::monotonic_now_ns() - t0) * 1e-9;
 }
 
+void run_lockstep(Runtime& rt, LockstepPort& port, hal::lockstep::Clock& clock, LoopStats& stats, TimeNs peer_timeout_ns) {
+  stats.trigger = Trigger::lockstep;
+  const TimeNs wall0 = hal::posix::monotonic_now_ns();
+  const TimeNs end = rt.options().duration_s > 0 ? static_cast<TimeNs>(std::llround(rt.options().duration_s * 1e9)) : -1;
+  rt.start();
+  TimeNs last = -1;
+  TimeNs heard = wall0;
+  while (!hal::posix::ShutdownSignal::requested()) {
+    TimeNs t = 0;
+    const hal::lockstep::Pumped p = port.pump(20'000'000, t);
+    const TimeNs wall = hal::posix::monotonic_now_ns();
+    if (p == hal::lockstep::Pumped::sync) {
+      heard = wall;
+      if (t < 0) {
+        stats.stopped_by = "peer_ended";
+        break;
+      }
+      if (t <= last) {  // the emulator did not hear our answer: say it again
+        ++stats.repeated_syncs;
+        port.send_sync(last);
+        continue;
+      }
+      clock.set(t);
+      port.release(t);
+      rt.tick();
+      port.send_sync(t);
+      last = t;
+      ++stats.imu_ticks;
+      if (end >= 0 && t >= end) break;
+    } else if (p == hal::lockstep::Pumped::error) {
+      sleep_until(wall + 1'000'000);
+    }
+    if (wall - heard > peer_timeout_ns) {
+      stats.stopped_by = "peer_quiet";
+      break;
+    }
+  }
+  rt.shutdown();
+  stats.stop_signal = hal::posix::ShutdownSignal::signal_number();
+  stats.simulated_s = last > 0 ? static_cast<double>(last) * 1e-9 : 0.0;
+  stats.duration_s = static_cast<double>(hal::posix::monotonic_now_ns() - wall0) * 1e-9;
+  stats.port = port.port_counters();
+}
+
 namespace {
 
 nlohmann::json summary_object(const Runtime& rt, const LoopStats& stats, const hal::posix::RealtimeStatus& rts) {
   nlohmann::json j;
-  j["trigger"] = stats.trigger == Trigger::imu ? "imu" : "timer";
+  j["trigger"] = stats.trigger == Trigger::imu ? "imu" : stats.trigger == Trigger::lockstep ? "lockstep" : "timer";
   j["control_rate_hz"] = rt.system().control_rate_hz;
   j["duration_s"] = stats.duration_s;
   j["ticks"] = rt.ticks();
-  j["stopped_by"] = stats.stop_signal == 0        ? "duration"
+  j["stopped_by"] = stats.stop_signal == 0 && stats.stopped_by != nullptr ? stats.stopped_by
+                    : stats.stop_signal == 0        ? "duration"
                     : stats.stop_signal == SIGINT  ? "SIGINT"
                     : stats.stop_signal == SIGTERM ? "SIGTERM"
                                                    : "signal";
@@ -290,6 +335,14 @@ nlohmann::json summary_object(const Runtime& rt, const LoopStats& stats, const h
   j["lateness"] = histogram_json(stats.lateness);
   j["missed_deadlines"] = stats.missed_deadlines;
   if (stats.trigger == Trigger::imu) j["imu_ticks"] = stats.imu_ticks;
+  if (stats.trigger == Trigger::lockstep)
+    j["lockstep"] = {{"simulated_s", stats.simulated_s},
+                     {"syncs_received", stats.port.syncs_received},
+                     {"syncs_sent", stats.port.syncs_sent},
+                     {"repeated_syncs", stats.repeated_syncs},
+                     {"frames_held", stats.port.held},
+                     {"frames_dropped", stats.port.dropped},
+                     {"bad_syncs", stats.port.bad_syncs}};
   j["imu_to_torque_latency"] = histogram_json(rt.latency());
   nlohmann::json ev = nlohmann::json::array();
   for (std::size_t i = 0; i < rt.event_count(); ++i) {

@@ -13,6 +13,7 @@
 #include "drives/can_backend.hpp"
 #include "hal/histogram.hpp"
 #include "hal/linux/realtime.hpp"
+#include "hal/lockstep.hpp"
 #include "host/can_config.hpp"
 
 #include <array>
@@ -30,7 +31,9 @@ using Controller = control::Controller<Scalar, kJoints>;
 using Loop = control::ControlLoop<Scalar, kJoints>;
 using hal::TimeNs;
 
-enum class Trigger : std::uint8_t { timer = 0, imu = 1 };
+/// What starts a tick: an absolute-deadline timer, each RawIMU transfer, or (test harness only)
+/// the emulator's lockstep sync (hal/lockstep.hpp: simulated time, no real-time pacing).
+enum class Trigger : std::uint8_t { timer = 0, imu = 1, lockstep = 2 };
 
 struct Options {
   Trigger trigger = Trigger::timer;
@@ -143,11 +146,28 @@ struct LoopStats {
   std::uint64_t missed_deadlines = 0;  ///< timer: periods slept through; imu: fallback ticks (no RawIMU in time)
   std::uint64_t imu_ticks = 0;         ///< imu: ticks triggered by a RawIMU transfer
   int stop_signal = 0;                 ///< SIGINT / SIGTERM that ended the run, 0: the duration
+  // lockstep only:
+  const char* stopped_by = nullptr;    ///< "peer_ended", "peer_quiet" (no sync for the timeout), or null
+  double simulated_s = 0;              ///< the last sync's time
+  std::uint64_t repeated_syncs = 0;    ///< syncs for a time already ticked (our answer was lost): answered again
+  hal::lockstep::PortCounters port{};
 };
+
+/// The port a lockstep run reads through (hal/lockstep.hpp): the Runtime's bus.
+using LockstepPort = hal::lockstep::Port<1024>;
 
 /// Runs the loop until the duration is over or SIGINT/SIGTERM (ShutdownSignal), then
 /// rt.shutdown(). The bus is the runtime's (frames the IMU trigger receives go to rt.route()).
 void run_loop(Runtime& rt, hal::CanBus& bus, LoopStats& stats);
+
+/// Lockstep (test harness, docs/emulation.md): one tick per sync of the emulator (`gimbal
+/// emulate --lockstep`), at the time it carries; the frames received since the previous sync
+/// are released to the tick stamped with that time, and the tick is answered with a sync of
+/// its own once its frames are sent. Ends when the simulated time reaches the duration (0:
+/// never), the emulator sends its end (a sync of time -1), no sync comes for
+/// peer_timeout_ns of wall time, or SIGINT/SIGTERM; then rt.shutdown(). The Runtime must have
+/// been built on port and clock.
+void run_lockstep(Runtime& rt, LockstepPort& port, hal::lockstep::Clock& clock, LoopStats& stats, TimeNs peer_timeout_ns);
 
 /// The summary (docs/runtime.md) as one JSON object, or as text.
 std::string summary_json(const Runtime& rt, const LoopStats& stats, const hal::posix::RealtimeStatus& rts);
