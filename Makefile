@@ -1,7 +1,7 @@
 # Thin wrapper over the CMake presets. `make test` is the one test command.
 JOBS ?= $(shell nproc)
 
-.PHONY: all deps build test test-release test-asan bench sim targets clean
+.PHONY: all deps build test test-release test-asan test-aarch64 bench sim targets clean
 
 all: build
 
@@ -12,8 +12,9 @@ build: deps
 	cmake --preset release
 	cmake --build --preset release -j $(JOBS)
 
-# Every test through ctest, then again built with ASan+UBSan (-fno-sanitize-recover).
-test: deps test-release test-asan
+# Every test through ctest, then again built with ASan+UBSan (-fno-sanitize-recover), then the
+# firmware's and the HAL's tests cross-built for aarch64 and run under qemu-aarch64.
+test: deps test-release test-asan test-aarch64
 
 test-release:
 	cmake --preset release
@@ -24,6 +25,14 @@ test-asan:
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS)
+
+# (the aarch64 tests take the model as the host gimbal CLI's generated constants: built first)
+test-aarch64:
+	cmake --preset release
+	cmake --build --preset release -j $(JOBS) --target gimbal
+	cmake --preset aarch64
+	cmake --build --preset aarch64 -j $(JOBS)
+	ctest --preset aarch64 -j $(JOBS)
 
 # Google Benchmark: this core against KDL and MuJoCo in the same run (docs/performance.md).
 bench: build

@@ -16,6 +16,8 @@ packages=(
   # Cortex-M4F images (issue 5): the bare-metal cross compiler, newlib, the C++ headers (not the
   # 300 MB libstdc++ multilibs: the images link none of it), QEMU.
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev qemu-system-arm
+  # The aarch64 companion build: Debian's cross compiler; its tests run under qemu-aarch64.
+  g++-aarch64-linux-gnu qemu-user
 )
 
 missing=()

@@ -1,4 +1,13 @@
-find_package(GTest REQUIRED)
+# GoogleTest: the host's package; when cross-compiling (the aarch64 preset) there is no target
+# build of it in Debian, so it is built here from the sources Debian's libgtest-dev ships in
+# /usr/src/googletest (its documented use), and the tests run under CMAKE_CROSSCOMPILING_EMULATOR.
+if(CMAKE_CROSSCOMPILING AND EXISTS /usr/src/googletest/CMakeLists.txt)
+  set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+  set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+  add_subdirectory(/usr/src/googletest ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL SYSTEM)  # defines GTest::gtest, GTest::gtest_main
+else()
+  find_package(GTest REQUIRED)
+endif()
 include(GoogleTest)
 
 # gimbal_test(<name> SOURCES ... [LIBS ...] [LABELS ...]): one GoogleTest executable whose
@@ -35,8 +44,18 @@ endif()
 # runner, the controller's supervisor. The fixed-size numerics (core, the laws, the plant) run
 # in the release build, with Eigen's bounds checks on (above); sanitising them cost about half
 # of CI for no input they take from outside.
-if(GIMBAL_SANITIZE)
-  set(GIMBAL_TEST_DIRS host cli protocols can drives config emulated sil control)
+if(CMAKE_CROSSCOMPILING)
+  # aarch64 under qemu-aarch64: the firmware (core numerics, the loop) and the HAL (codecs,
+  # buses, drives) with their unit tests; the host tools, oracles and SIL are the host's.
+  # CI builds every HAL suite and, of firmware/, the Lie group, sin/cos, dynamics and estimator
+  # suites (CI's time budget: the rest adds about 5 min of cross compiling on 2 cores);
+  # -DGIMBAL_CROSS_ALL_SUITES=ON builds every firmware suite too (all pass, docs/bring-up.md).
+  option(GIMBAL_CROSS_ALL_SUITES "Cross builds: every firmware suite, not only CI's subset" OFF)
+  set(GIMBAL_TEST_DIRS core control protocols can drives)
+elseif(GIMBAL_SANITIZE)
+  # (the controller suite of tests/control ran here too until the aarch64 leg needed its
+  # 100 s of CI; it runs in the release build with Eigen's checks on)
+  set(GIMBAL_TEST_DIRS host cli protocols can drives config emulated sil)
 else()
   set(GIMBAL_TEST_DIRS core control sim sil host oracles cli protocols can drives config emulated fuzz linux fullstack targets runtime)
 endif()

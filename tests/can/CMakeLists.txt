@@ -16,7 +16,7 @@ gimbal_test(test_can_conformance SOURCES loopback_backend.cpp $<TARGET_OBJECTS:g
 # The SocketCAN half is one ctest test (one process): under UML every process start costs a
 # fraction of a second, so per-test discovery would triple the harness time. gtest's own
 # output (printed by the harness) lists every case; GTEST_FILTER selects some.
-if(TARGET gimbal_socketcan)
+if(TARGET gimbal_socketcan AND NOT CMAKE_CROSSCOMPILING)  # cross builds: no vcan, no target libsocketcan
   add_executable(test_can_conformance_vcan socketcan_backend.cpp test_socketcan_vcan.cpp
                  $<TARGET_OBJECTS:gimbal_can_conformance>)
   target_link_libraries(test_can_conformance_vcan PRIVATE GTest::gtest_main gimbal_socketcan gimbal_warnings)

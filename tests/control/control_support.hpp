@@ -4,7 +4,11 @@
 
 #include "control/controller.hpp"
 #include "../core/random_model.hpp"
+#ifdef GIMBAL_GENERATED_MODEL
+#include "model_gimbal_yrp.hpp"  // cross builds: `gimbal model header` of the same URDF
+#else
 #include "host/urdf_model.hpp"
+#endif
 
 #include <gtest/gtest.h>
 
@@ -14,9 +18,15 @@
 
 namespace gimbal::test {
 
+/// sim/models/gimbal_yrp.urdf: loaded by the host's URDF reader, or (cross builds, which have
+/// no urdfdom for the target) the constants the host tool generated from it.
 inline const Model<double, 3>& gimbal_model() {
+#ifdef GIMBAL_GENERATED_MODEL
+  static const Model<double, 3> m = generated::gimbal_yrp<double>();
+#else
   static const Model<double, 3> m =
       host::load_urdf_file(std::string(GIMBAL_SOURCE_DIR) + "/sim/models/gimbal_yrp.urdf").model<3>();
+#endif
   return m;
 }
 

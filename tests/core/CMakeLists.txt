@@ -1,6 +1,10 @@
 # Suites of firmware/core (Lie groups, kinematics, dynamics, allocation-freedom, the seed's
 # corrections). Each runs for float and double.
-foreach(suite lie sincos kinematics dynamics allocation seed_corrections)
+set(suites lie sincos kinematics dynamics allocation seed_corrections)
+if(CMAKE_CROSSCOMPILING AND NOT GIMBAL_CROSS_ALL_SUITES)
+  set(suites lie sincos dynamics)  # CI's aarch64 subset (tests/CMakeLists.txt)
+endif()
+foreach(suite ${suites})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.cpp)
     # The allocation suite defines EIGEN_RUNTIME_NO_MALLOC (tests/support/alloc_hook.hpp): it
     # must not link Eigen code compiled without it.

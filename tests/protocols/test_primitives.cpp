@@ -146,8 +146,16 @@ TEST(Float16, TiesGoToEvenAndSubnormalsAreKept) {
   EXPECT_EQ(to_float16(-std::numeric_limits<float>::infinity()), 0xFC00u);
 }
 
-#if defined(__FLT16_MAX__) && !defined(__clang__)
-// GCC's _Float16 (IEEE binary16 with round-to-nearest-even conversions) as the oracle.
+#if defined(__aarch64__) && !defined(__clang__)
+using Binary16 = __fp16;  // AArch64: IEEE binary16 (GCC 12 has no _Float16 in C++ there)
+#define GIMBAL_HAVE_BINARY16 1
+#elif defined(__FLT16_MAX__) && !defined(__clang__)
+using Binary16 = _Float16;
+#define GIMBAL_HAVE_BINARY16 1
+#endif
+
+#ifdef GIMBAL_HAVE_BINARY16
+// The compiler's binary16 (IEEE, round-to-nearest-even conversions) as the oracle.
 TEST(Float16, AgreesWithTheCompilersBinary16OnRandomValues) {
   std::mt19937 rng(11);
   for (int i = 0; i < 200000; ++i) {
@@ -157,12 +165,12 @@ TEST(Float16, AgreesWithTheCompilersBinary16OnRandomValues) {
     // Mostly values in float16's range, some far outside it.
     if (i % 4 != 0) f = std::ldexp(std::ldexp(static_cast<float>(rng() % 4096), -11) + 1.0f, static_cast<int>(rng() % 44) - 28) * ((rng() & 1) != 0 ? -1.0f : 1.0f);
     if (std::isnan(f)) continue;
-    const _Float16 oracle = static_cast<_Float16>(f);
+    const Binary16 oracle = static_cast<Binary16>(f);
     std::uint16_t expected;
     std::memcpy(&expected, &oracle, sizeof expected);
     ASSERT_EQ(to_float16(f), expected) << f;
     const double d = static_cast<double>(f) * (1.0 + std::ldexp(1.0, -40));
-    const _Float16 oracle_d = static_cast<_Float16>(d);
+    const Binary16 oracle_d = static_cast<Binary16>(d);
     std::memcpy(&expected, &oracle_d, sizeof expected);
     ASSERT_EQ(to_float16(d), expected) << d;
   }
