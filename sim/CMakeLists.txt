@@ -6,7 +6,8 @@ if(GIMBAL_HOST)
   add_subdirectory(sil)
   add_subdirectory(cli)
 endif()
-# sim/targets: images that run the loop against the compiled-in plant (QEMU).
-if(GIMBAL_BARE_METAL)
+# sim/targets: images that run the loop against the compiled-in plant (QEMU), and the host
+# build of the same run (their reference).
+if(GIMBAL_BARE_METAL OR GIMBAL_HOST)
   add_subdirectory(targets)
 endif()

@@ -4,6 +4,8 @@
 #   run_m4f.sh build SOURCE_DIR HOST_GIMBAL      configure + build build/m4f (images checked at link)
 #   run_m4f.sh loop SOURCE_DIR                   run the loop-only image, check its report
 #   run_m4f.sh stack SOURCE_DIR                  worst-case stack of the tick and of the image
+#   run_m4f.sh plant SOURCE_DIR HOST_HOVER       run the plant image, compare its summary with
+#                                                the host build of the same run (gimbal_hover_host)
 set -euo pipefail
 mode=$1 src=$2
 bin="$src/build/m4f"
@@ -12,8 +14,7 @@ case "$mode" in
     host_gimbal=$3
     cmake --preset m4f -S "$src" -DGIMBAL_HOST_GIMBAL="$host_gimbal" > "$bin.configure.log" 2>&1 ||
       { cat "$bin.configure.log"; exit 1; }
-    # The loop image only: the plant image is not run by ctest yet (docs/bring-up.md).
-    cmake --build "$bin" -j "$(nproc)" --target gimbal_loop_m4f
+    cmake --build "$bin" -j "$(nproc)" --target gimbal_loop_m4f gimbal_mps2_an386
     ;;
   loop)
     elf="$bin/firmware/targets/cortex_m/gimbal_loop_m4f.elf"
@@ -36,6 +37,40 @@ case "$mode" in
     have=$((have))
     echo "stack reserved for the loop image: $have bytes, worst case $need bytes"
     [ "$need" -le "$have" ] || { echo "run_m4f: the worst-case stack exceeds the reservation"; exit 1; }
+    ;;
+  plant)
+    # Without -icount: QEMU runs the same instructions about twice as fast, and the instruction
+    # counts are the loop image's test (`make targets` prints this image's with -icount).
+    host_hover=$3
+    elf="$bin/sim/targets/mps2_an386/gimbal_mps2_an386.elf"
+    [ -f "$elf" ] || { echo "run_m4f: $elf missing: the m4f_build test builds it"; exit 1; }
+    status=0
+    out=$(timeout 240 qemu-system-arm -M mps2-an386 -nographic -semihosting -kernel "$elf" 2>&1) || status=$?
+    echo "$out"
+    [ $status -eq 0 ] || { echo "run_m4f: the plant image exited $status"; exit 1; }
+    ref=$("$host_hover") || { echo "$ref"; echo "run_m4f: the host run failed"; exit 1; }
+    echo "$ref"
+    # Float round-off (newlib against glibc, arm-none-eabi-gcc against the host's) grows a little
+    # in the closed loop over 3.6 s: measured 0.0002 deg on rms and max (docs/performance.md).
+    python3 - "$out" "$ref" <<'PY'
+import re, sys
+def summary(text):
+    m = re.search(r"ticks (\d+), active from tick (-?\d+), scored (\d+)", text)
+    e = re.search(r"pointing error deg: rms ([0-9.]+) max ([0-9.]+)", text)
+    if not m or not e:
+        sys.exit("run_m4f: no summary in:\n" + text)
+    return [int(x) for x in m.groups()], [float(x) for x in e.groups()]
+(qt, qe), (ht, he) = summary(sys.argv[1]), summary(sys.argv[2])
+TOL = 0.002  # deg, rms and max
+print("QEMU image: ticks/active/scored %s, rms %.6f max %.6f" % (qt, qe[0], qe[1]))
+print("host float: ticks/active/scored %s, rms %.6f max %.6f" % (ht, he[0], he[1]))
+bad = []
+if abs(qt[1] - ht[1]) > 2: bad.append("activation tick %d vs %d" % (qt[1], ht[1]))
+for name, a, b in (("rms", qe[0], he[0]), ("max", qe[1], he[1])):
+    if abs(a - b) > TOL: bad.append("%s %.6f vs %.6f: beyond %g deg" % (name, a, b, TOL))
+for b in bad: print("FAIL:", b)
+sys.exit(1 if bad else 0)
+PY
     ;;
   *) echo "run_m4f: unknown mode $mode" >&2; exit 2 ;;
 esac
