@@ -411,6 +411,11 @@ void Loader::read_imu(Reader& t) {
   imu.node_id = std::uint8_t(t.integer("node_id", imu.node_id, 1, 127));
   if (diag_.errors.size() == e0 && t.has("node_id")) nodes_.push_back({imu.node_id, "imu.node_id", "the IMU", t.line_of("node_id")});
   imu.rate_hz = t.number("rate_hz", imu.rate_hz, 0, 10'000, true);
+  if (imu.rate_hz > 0 && imu.rate_hz < c_.control_rate_hz)
+    warn(t.has("rate_hz") ? t.line_of("rate_hz") : t.line(), "imu.rate_hz",
+         fmt(imu.rate_hz) + " Hz is below control_rate_hz (" + fmt(c_.control_rate_hz) +
+             "): the loop reuses old gyro samples and rotor vibration above rate_hz / 2 aliases into the "
+             "attitude (docs/performance.md); publish RawIMU at the loop rate, or run the loop at the IMU's");
   imu.covariance_len = std::uint8_t(t.integer("covariance_len", 0, 0, 36));
   imu.fd = t.boolean("fd", c_.bus.fd);
   if (imu.fd && !c_.bus.fd) t.error(t.node("fd"), "fd", "needs bus.fd = true");

@@ -30,7 +30,8 @@ void print_table(const sil::RunResult& r, const sil::Scenario& sc, std::ostream&
     << " Hz plant, " << r.duration << " s scored after " << sc.startup << " s start-up\n";
   if (r.can)
     o << "can       " << r.can->file << ": " << (r.can->fd ? "CAN FD" : "classic CAN") << ", loop " << r.can->control_hz
-      << " Hz, RawIMU " << r.can->imu_rate_hz << " Hz, reply after " << r.can->reply_delay_us << " us; frames "
+      << " Hz, " << (r.can->imu_rate_hz > 0 ? "RawIMU " + std::to_string(int(r.can->imu_rate_hz)) + " Hz" : std::string("IMU off the bus (the plant's)"))
+      << ", reply after " << r.can->reply_delay_us << " us; frames "
       << r.can->frames_to_devices << " to the devices, " << r.can->frames_to_firmware << " to the firmware; unrouted "
       << r.can->unrouted << ", unclaimed " << r.can->unclaimed << ", rejected " << r.can->device_rejected << ", timeouts "
       << r.can->timeouts << "\n";

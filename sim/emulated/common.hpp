@@ -62,9 +62,11 @@ template <typename S> struct DeviceOptions {
   S gm6020_current_limit = S(0);
   /// GM6020 feedback period [ns] (1 kHz).
   hal::TimeNs gm6020_feedback_period_ns = 1'000'000;
-  /// ODrive cyclic messages [ns]: heartbeat (100 ms) and encoder estimates (10 ms); 0 disables one.
-  hal::TimeNs odrive_heartbeat_period_ns = 100'000'000;
-  hal::TimeNs odrive_encoder_period_ns = 10'000'000;
+  /// ODrive cyclic messages [ns]: heartbeat and encoder estimates. 0 (the default): the joint
+  /// configuration's odrive_heartbeat_rate_hz / odrive_encoder_rate_hz, as an ODrive set up
+  /// the way gimbal.toml says (heartbeat_msg_rate_ms, encoder_msg_rate_ms); < 0 disables one.
+  hal::TimeNs odrive_heartbeat_period_ns = 0;
+  hal::TimeNs odrive_encoder_period_ns = 0;
   /// ODrive axis error bit set when the CAN watchdog expires (firmware 0.6 ODriveError
   /// WATCHDOG_TIMER_EXPIRED; unverified, so configuration).
   std::uint32_t odrive_watchdog_error = 0x01000000u;

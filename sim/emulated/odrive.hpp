@@ -1,7 +1,7 @@
 // An emulated ODrive axis speaking CANSimple: Set_Axis_State (IDLE / CLOSED_LOOP_CONTROL; other
 // states are refused and counted), Set_Controller_Mode, Set_Input_Torque (applied only in
-// CLOSED_LOOP with control mode torque), Clear_Errors, the cyclic heartbeat (100 ms) and
-// encoder estimates (10 ms), answers to RTR requests (heartbeat, error, encoder estimates,
+// CLOSED_LOOP with control mode torque), Clear_Errors, the cyclic heartbeat and encoder
+// estimates at the configured rates, answers to RTR requests (heartbeat, error, encoder estimates,
 // temperature), a CAN watchdog and an injectable axis error.
 #pragma once
 
@@ -30,8 +30,14 @@ template <typename S> class EmulatedOdrive {
     node_ = c.odrive_node & 0x3F;
     map_ = JointMapping<S>::of(c);
     options_ = o;
-    heartbeat_.start(now, o.odrive_heartbeat_period_ns);
-    encoder_.start(now, o.odrive_encoder_period_ns);
+    heartbeat_.start(now, period(o.odrive_heartbeat_period_ns, c.odrive_heartbeat_rate_hz));
+    encoder_.start(now, period(o.odrive_encoder_period_ns, c.odrive_encoder_rate_hz));
+  }
+
+  /// A cyclic message's period: the option when set (< 0: off), else the configured rate's.
+  static hal::TimeNs period(hal::TimeNs option_ns, double rate_hz) {
+    if (option_ns != 0) return option_ns > 0 ? option_ns : 0;
+    return rate_hz > 0 ? hal::TimeNs(1e9 / rate_hz + 0.5) : 0;
   }
 
   /// Takes one frame received at now; true when it is addressed to this node (standard ID

@@ -341,7 +341,9 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
       can = std::make_unique<CanStack>(*opt.can, *plant, plant->clock());
       if (can->backend.config_error() != hal::drives::ConfigError::none)
         throw ScenarioError(opt.can->file + ": the CAN backend refuses this configuration");
-      imu_source = &can->backend.imu();
+      // A gimbal.toml without [imu] has its IMU off the bus (SPI / I2C on the board): the loop
+      // then reads the plant's IMU directly, at the scenario's rate, as in the plain SIL.
+      if (opt.can->system.imu.enabled) imu_source = &can->backend.imu();
       drives = &can->backend.drives();
     }
   }
@@ -509,7 +511,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
     CanRunResult c;
     c.file = opt.can->file;
     c.control_hz = sc.control_hz;
-    c.imu_rate_hz = opt.can->system.imu.rate_hz;
+    c.imu_rate_hz = opt.can->system.imu.enabled ? opt.can->system.imu.rate_hz : 0.0;  // 0: the IMU is not on the bus
     c.reply_delay_us = opt.can->reply_delay_us;
     c.fd = opt.can->system.bus.fd;
     c.frames_to_devices = can->emu_node->counters().rx_frames;

@@ -58,8 +58,8 @@ std::string od(int node, const std::string& extra = "") {
                extra);
 }
 std::string imu(const std::string& extra = "") { return "[imu]\nnode_id = 10\nrate_hz = 100\n" + extra + "\n"; }
-/// A valid 3-joint file at 500 Hz (MIT 1..3 replying on 0x11..0x13, IMU node 10 at 100 Hz).
-std::string valid() { return "control_rate_hz = 500\n" + bus() + mit(1, 0x11) + mit(2, 0x12) + mit(3, 0x13) + imu(); }
+/// A valid 3-joint file at 100 Hz (MIT 1..3 replying on 0x11..0x13, IMU node 10 at 100 Hz).
+std::string valid() { return "control_rate_hz = 100\n" + bus() + mit(1, 0x11) + mit(2, 0x12) + mit(3, 0x13) + imu(); }
 
 CanCheck check(const std::string& text) { return check_can_config(text, "t.toml"); }
 
@@ -278,6 +278,8 @@ TEST(CanConfig, WarningsNameTheirKey) {
       {bus() + mit(1, 0x11, "variant = \"cubemars\""), "joint[0].variant: \"cubemars\" replies, but motor dm4310_24v is a damiao motor"},
       {"[bus]\nbitrate = 1000000\nfd = true\ndata_bitrate = 5000000\n" + mit(1, 0x11), "joint[0].driver: mit drives are classic CAN devices"},
       {"control_rate_hz = 500\n" + bus() + od(1, "encoder_rate_hz = 250"), "joint[0].encoder_rate_hz: 250 Hz is below control_rate_hz"},
+      {"control_rate_hz = 500\n" + bus() + mit(1, 0x11) + "[imu]\nnode_id = 10\nrate_hz = 200\n",
+       "imu.rate_hz: 200 Hz is below control_rate_hz (500)"},
   };
   for (const Case& c : cases) {
     const CanCheck r = check(c.text);

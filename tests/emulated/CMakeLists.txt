@@ -4,19 +4,20 @@ gimbal_test(test_emulated SOURCES test_emulated.cpp LIBS gimbal_emulated gimbal_
 
 # `gimbal emulate` end to end: a short run on the loopback bus writes a candump log that
 # `gimbal can decode` (the codecs' decoders and its own DroneCAN receiver) decodes completely:
-# 0.3 s = 300 GM6020 feedbacks + 3 heartbeats + 30 encoder estimates + 300 RawIMU transfers of
-# 7 frames each = 2433 frames and 633 messages (a lost or undecodable frame changes the counts).
+# 0.3 s = 300 GM6020 feedbacks + 3 heartbeats + 300 encoder estimates (the built-in ODrive's
+# encoder_rate_hz, 1 kHz) + 300 RawIMU transfers of 7 frames each = 2703 frames and 903
+# messages (a lost or undecodable frame changes the counts).
 if(TARGET gimbal)
   set(_log ${CMAKE_CURRENT_BINARY_DIR}/emulate_cli.log)
   add_test(NAME emulate_cli_run
            COMMAND gimbal emulate --bus loopback --scenario ${PROJECT_SOURCE_DIR}/sim/scenarios/fault.toml
                    --duration 0.3 --drivers mit,gm6020,odrive --candump ${_log})
   set_tests_properties(emulate_cli_run PROPERTIES LABELS "emulated;cli" FIXTURES_SETUP emulate_log
-                       PASS_REGULAR_EXPRESSION "gm6020  sent 300,.*odrive  sent 33,.*RawIMU 300 transfers")
+                       PASS_REGULAR_EXPRESSION "gm6020  sent 300,.*odrive  sent 303,.*RawIMU 300 transfers")
   add_test(NAME emulate_cli_decode
            COMMAND gimbal can decode --gm6020 --odrive all --mit 1@0x11=dm4310-24v ${_log})
   set_tests_properties(emulate_cli_decode PROPERTIES LABELS "emulated;cli" FIXTURES_REQUIRED emulate_log
-                       PASS_REGULAR_EXPRESSION "2433 lines, 2433 frames, 633 messages decoded")
+                       PASS_REGULAR_EXPRESSION "2703 lines, 2703 frames, 903 messages decoded")
   # gimbal.toml instead of the built-in configuration: the test config's RawIMU at 500 Hz.
   set(_fs ${PROJECT_SOURCE_DIR}/tests/fullstack)
   add_test(NAME emulate_cli_config

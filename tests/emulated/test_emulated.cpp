@@ -80,6 +80,8 @@ Config mixed_config(mit::Variant v = mit::Variant::damiao, bool fd = false) {
   auto& j2 = c.joints[2];
   j2.type = hal::can::DriverType::odrive;
   j2.odrive_node = 3;
+  j2.odrive_encoder_rate_hz = 100;  // the ODrive's defaults: encoder estimates 10 ms, heartbeat 100 ms
+  j2.odrive_heartbeat_rate_hz = 10;
   j2.direction = 1;
   j2.zero_offset = -0.5;
   j2.gear_ratio = 3;
