@@ -7,6 +7,14 @@ if(TARGET gimbal)
     GIMBAL_CLI_EXE="$<TARGET_FILE:gimbal>" GIMBAL_PROJECT_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli_dynamics gimbal)
 endif()
+# These two drive the gimbal binary as a process: under the sanitisers that binary is the one
+# instrumented; the drivers themselves are compiled without (about 60 s of ASan build saved).
+function(gimbal_cli_driver_uninstrumented target)
+  if(GIMBAL_SANITIZE AND TARGET ${target})
+    target_compile_options(${target} PRIVATE -fno-sanitize=all)
+  endif()
+endfunction()
+gimbal_cli_driver_uninstrumented(test_cli_dynamics)
 
 # `gimbal model header`: the shipped gimbal's model generated as constants at build time, then
 # compiled into a test that compares it with the model loaded from the same URDF.
@@ -22,3 +30,4 @@ if(TARGET gimbal)
   target_include_directories(test_cli_model PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
   target_compile_definitions(test_cli_model PRIVATE GIMBAL_CLI_EXE="$<TARGET_FILE:gimbal>")
 endif()
+gimbal_cli_driver_uninstrumented(test_cli_model)
