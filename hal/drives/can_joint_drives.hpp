@@ -406,6 +406,12 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
       const int step = int(fb.angle_raw) - int(j.gm_last_raw);
       if (step > kCounts / 2) --j.gm_turns;
       if (step < -kCounts / 2) ++j.gm_turns;
+    } else {
+      // The first feedback: the whole turns that put the rotor nearest its zero offset. A
+      // single-turn encoder cannot tell more; a gimbal powers up within half a motor turn of
+      // home (else a joint resting at -0.1 deg would read 359.9 deg and trip its limit).
+      const S d = (j.cfg.zero_offset - fb.angle) / kTwoPi;
+      j.gm_turns = int(d >= S(0) ? d + S(0.5) : d - S(0.5));
     }
     j.gm_have_angle = true;
     j.gm_last_raw = fb.angle_raw;

@@ -17,7 +17,8 @@
 //
 // Faults of the plant's schedule act through the devices: motor_error -> the drive reports the
 // code and produces no torque; joint_stop -> the drive neither receives nor sends; imu_stop ->
-// the IMU has no new sample, so no RawIMU. Allocation-free per step.
+// the IMU has no new sample, so no RawIMU. A configuration without [imu] has no bus IMU: the
+// plant's IMU is then left unread (a local IMU, read by the loop itself). Allocation-free per step.
 #pragma once
 
 #include "gm6020.hpp"
@@ -157,7 +158,7 @@ template <typename S, int N> class EmulatedGimbal {
       if (ev > t0 && ev < t1) t1 = ev;
       apply_torques(t0);
       plant_.advance(t1 - t0);
-      imu_.poll(plant_.imu());
+      if (config_.imu.enabled) imu_.poll(plant_.imu());  // else the IMU is not ours: its samples stay unread
       out_.flush(t1);
       out_.set_now(t1);
       emit_scheduled(t1);

@@ -335,9 +335,11 @@ TYPED_TEST(JointDrives, Gm6020FeedbackMapping) {
 TYPED_TEST(JointDrives, Gm6020AngleIsUnwrappedAcrossTheTurn) {
   using S = TypeParam;
   Rig<S> rig(reference_config<S>());
-  // Motor counts as the unwrapped sequence should read them.
+  // Motor counts as the unwrapped sequence should read them. The first reading is put in the
+  // turn nearest the zero offset (1 rad = 1304 counts): 8100 is -92 counts, not +8100, so a
+  // joint resting just below its zero does not read a turn away (and trip its limit).
   const std::uint16_t raw[] = {8100, 50, 8150, 100, 4000, 7000, 8191, 0, 8191, 10};
-  const long unwrapped[] = {8100, 8192 + 50, 8150, 8192 + 100, 8192 + 4000, 8192 + 7000, 8192 + 8191, 2 * 8192, 8192 + 8191, 2 * 8192 + 10};
+  const long unwrapped[] = {8100 - 8192, 50, 8150 - 8192, 100, 4000, 7000, 8191, 8192, 8191, 8192 + 10};
   const double tol = (sizeof(S) == 4 ? 2e-6 : 1e-13) * 20;
   for (std::size_t i = 0; i < std::size(raw); ++i) {
     rig.peer_send(gm6020_feedback<S>(2, raw[i], 0));
