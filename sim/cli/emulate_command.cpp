@@ -291,8 +291,7 @@ int run_lockstep(const EmulateOptions& o, const sil::Scenario& sc, const Config&
     if (p == hal::lockstep::Pumped::sync && t == asked) {
       heard_at = wall;
       port->release(asked);
-      if (reply > 0 && reply < dt) emu.step(asked + reply);
-      emu.step(std::min(end, asked + dt));
+      emu.step_period(asked, std::min(dt, end - asked), reply);
       score.sample(plant);
       ++info.periods;
       asked = plant.now_ns();

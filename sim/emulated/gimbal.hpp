@@ -169,6 +169,15 @@ template <typename S, int N> class EmulatedGimbal {
     out_.flush(plant_.now_ns());
   }
 
+  /// One control period of a firmware whose tick at t has sent its frames: the devices take
+  /// them, the plant goes to t + reply_ns (the MIT replies leave with the state then; skipped
+  /// unless 0 < reply_ns < dt), then on to t + dt. The order of the in-process CAN SIL and of
+  /// `gimbal emulate --lockstep`.
+  void step_period(hal::TimeNs t, hal::TimeNs dt, hal::TimeNs reply_ns) {
+    if (reply_ns > 0 && reply_ns < dt) step(t + reply_ns);
+    step(t + dt);
+  }
+
   /// The state drive i reads from the plant now (motor side).
   MotorState<S> motor_state(int i) const {
     const JointMapping<S> map = JointMapping<S>::of(config_.joints[std::size_t(i)]);

@@ -299,10 +299,7 @@ struct CanStack {
     if (o.system.imu.rate_hz > 0) g.imu.rate_hz = o.system.imu.rate_hz;
     return g;
   }
-  void advance(hal::TimeNs t, hal::TimeNs dt) {
-    if (reply_ns > 0 && reply_ns < dt) emu.step(t + reply_ns);
-    emu.step(t + dt);
-  }
+  void advance(hal::TimeNs t, hal::TimeNs dt) { emu.step_period(t, dt, reply_ns); }
 
   Net net;
   Net::Node* fw_node;

@@ -102,8 +102,10 @@ int main(int argc, char** argv) {
   }
   hal::posix::MonotonicClock monotonic;
   hal::lockstep::Clock simulated;
-  auto port = std::make_unique<runtime::LockstepPort>(*opened.bus, hal::lockstep::kEmulatorSyncId,
-                                                      hal::lockstep::kFirmwareSyncId);
+  std::unique_ptr<runtime::LockstepPort> port;  // the frames held between syncs: only with --lockstep
+  if (lockstep)
+    port = std::make_unique<runtime::LockstepPort>(*opened.bus, hal::lockstep::kEmulatorSyncId,
+                                                   hal::lockstep::kFirmwareSyncId);
   hal::CanBus& bus = lockstep ? static_cast<hal::CanBus&>(*port) : *opened.bus;
   hal::Clock& clock = lockstep ? static_cast<hal::Clock&>(simulated) : monotonic;
   runtime::Runtime rt(bus, clock, config, model, options);

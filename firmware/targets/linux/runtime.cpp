@@ -301,7 +301,6 @@ void run_lockstep(Runtime& rt, LockstepPort& port, hal::lockstep::Clock& clock, 
       rt.tick();
       port.send_sync(t);
       last = t;
-      ++stats.imu_ticks;
       if (end >= 0 && t >= end) break;
     } else if (p == hal::lockstep::Pumped::error) {
       sleep_until(wall + 1'000'000);
