@@ -14,6 +14,15 @@ template <typename S, int N> using VecN = Eigen::Matrix<S, N, 1>;
 /// Monotonic time in nanoseconds since an arbitrary epoch (the HAL clock's).
 using TimeNs = std::int64_t;
 
+/// A time difference in ns as the scalar S. A 64-bit integer becomes a float by a library call on
+/// a 32-bit core (about 40 instructions); a difference within +-2.1 s fits 32 bits and converts in
+/// one instruction, with the same value.
+template <typename S> inline S nanoseconds(TimeNs d) {
+  return d > -2147483647 && d < 2147483647 ? S(std::int32_t(d)) : S(d);
+}
+/// A time difference in seconds as the scalar S.
+template <typename S> inline S seconds(TimeNs d) { return nanoseconds<S>(d) * S(1e-9); }
+
 /// Lifecycle of the actuated system, with its physical meaning:
 /// inactive: sensors are read, drives are disabled, no torque;
 /// active: drives enabled, the loop's torque is applied;

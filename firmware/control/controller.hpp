@@ -148,7 +148,7 @@ template <typename S, int N> class Controller {
         vehicle->quaternion_wxyz.norm() > S(0.5)) {
       // The autopilot's attitude is as old as its timestamp: bring it to now with our own base
       // rate (a 20 ms old heading during a 120 deg/s yaw is 2.4 deg off).
-      S age = S(in.now_ns - vehicle->timestamp_ns) * S(1e-9);
+      S age = hal::seconds<S>(in.now_ns - vehicle->timestamp_ns);
       age = age < S(0) ? S(0) : (age > S(0.2) ? S(0.2) : age);
       const Mat3<S> Rv = so3::from_quaternion_wxyz<S>(Vec4<S>(vehicle->quaternion_wxyz.normalized())) *
                          so3::exp<S>(Vec3<S>(base_.motion().twist.template head<3>() * age));
@@ -161,7 +161,7 @@ template <typename S, int N> class Controller {
       }
     }
     const Mat3<S> R0 = base_.motion().pose.R;
-    const Mat3<S> R_home = R0 * home_tool_;
+    const Mat3<S> R_home = mul<S>(R0, home_tool_);
 
     // Lifecycle.
     switch (state_) {
@@ -187,10 +187,10 @@ template <typename S, int N> class Controller {
     }
 
     if (state_ == hal::Lifecycle::active) {
-      const Reference<S>& ref = setpoint_.step(R0, Vec3<S>(R0 * base_.motion().twist.template head<3>()), R_home);
+      const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
       const RateOutput<S, N>& ro =
-          rate_.compute(model_, data_, base_.motion(), q_, qd_, pc.rate, pc.rate_dot, estimator_.rate());
+          rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, estimator_.rate());
       if (!ro.torque.allFinite()) {
         enter_fault(FaultReason::non_finite_output, in.now_ns);
       } else {
@@ -277,7 +277,11 @@ template <typename S, int N> class Controller {
   void hold() {
     const VecN<S, N> m = rate_.axis_inertia();
     const S kp = config_.supervisor.hold_stiffness, kd = config_.supervisor.hold_damping * S(2) * std::sqrt(kp);
-    const VecN<S, N> g = gravity_torque<S, N>(model_, data_, base_.motion().pose.R, q_);
+    // g(q): the rigid-body torque of a resting base and joints, on this tick's joint transforms.
+    BaseMotion<S> still{};
+    still.pose.R = base_.motion().pose.R;
+    const VecN<S, N> z = VecN<S, N>::Zero();
+    const VecN<S, N> g = rigid_body_torque<S, N>(model_, data_, still, z, z);
     VecN<S, N> t = g + m.cwiseProduct(kp * (q_hold_ - q_) - kd * qd_);
     const VecN<S, N>& lim = rate_.torque_limit();
     for (int i = 0; i < N; ++i) t(i) = std::isfinite(t(i)) ? std::max(-lim(i), std::min(lim(i), t(i))) : S(0);

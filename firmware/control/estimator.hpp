@@ -53,7 +53,7 @@ template <typename S> class AttitudeEstimator {
     S dt = S(0);
     if (have_time_) {
       if (sample.timestamp_ns <= last_ns_) return;  // stale or repeated sample
-      dt = S(sample.timestamp_ns - last_ns_) * S(1e-9);
+      dt = hal::seconds<S>(sample.timestamp_ns - last_ns_);
     } else {
       have_time_ = true;
     }
@@ -83,9 +83,9 @@ template <typename S> class AttitudeEstimator {
     }
     // Propagate with the gyro (trapezoid over the sample interval: second order, no half-sample
     // lag), then correct with the accelerometer sample of the same instant.
-    R_ = R_ * so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt)));
+    R_ = mul<S>(R_, so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt))));
     // The compensated specific force in the world frame: recorded for aid(), and filtered.
-    const Vec3<S> f_raw = R_ * (sample.accel - accel_compensation);
+    const Vec3<S> f_raw = mul<S>(R_, Vec3<S>(sample.accel - accel_compensation));
     if (have_record_) record(prev_ns, f_prev_, last_ns_, f_raw, !(w.norm() < config_.rate_gate));
     f_prev_ = f_raw;
     have_record_ = true;
@@ -95,7 +95,7 @@ template <typename S> class AttitudeEstimator {
     const S h = dt < S(0.5) / af_ ? dt : S(0.5) / af_;
     accel_rate_ += h * (af_ * af_ * (f_raw - accel_f_) - S(2) * af_ * accel_rate_);
     accel_f_ += h * accel_rate_;
-    const Vec3<S> f = R_.transpose() * accel_f_;
+    const Vec3<S> f = mul_transpose<S>(R_, accel_f_);
     const S n = f.norm();
     // The gate also watches a faster (first-order, 2x the cut-off) magnitude, so that it closes
     // before the slower direction filter has swung toward a turn's specific force.
@@ -110,7 +110,7 @@ template <typename S> class AttitudeEstimator {
       const Vec3<S> u_pred = R_.row(2).transpose();
       const Vec3<S> sigma = u_meas.cross(u_pred);
       bias_ -= ki_ * sigma * dt;
-      R_ = R_ * so3::exp<S>(Vec3<S>(kp_ * sigma * dt));
+      R_ = mul<S>(R_, so3::exp<S>(Vec3<S>(kp_ * sigma * dt)));
     }
     orthonormalize<S>(R_);
   }
@@ -154,18 +154,18 @@ template <typename S> class AttitudeEstimator {
       if (b.index != k || b.covered_ns == 0) continue;
       if (b.turning) return false;
       const std::int64_t lo = k * bin > from_ns ? k * bin : from_ns, hi = (k + 1) * bin < to_ns ? (k + 1) * bin : to_ns;
-      const S share = S(hi - lo) / S(bin);
+      const S share = hal::nanoseconds<S>(hi - lo) / hal::nanoseconds<S>(bin);
       integral += share * b.integral;
-      covered += share * S(b.covered_ns);
+      covered += share * hal::nanoseconds<S>(b.covered_ns);
     }
-    if (covered < S(0.6) * S(to_ns - from_ns)) return false;
+    if (covered < S(0.6) * hal::nanoseconds<S>(to_ns - from_ns)) return false;
     const Vec3<S> f = integral / (covered * S(1e-9));
     const S nf = f.norm(), ne = expected_world.norm();
     if (!(std::abs(nf - ne) < config_.accel_gate * config_.gravity) || !(ne > S(0.5) * config_.gravity)) return false;
     // R = Exp(delta) R_true makes the measured world vector Exp(delta) times the expected one;
     // sigma = u_meas x u_exp = -delta (its part across u), so R <- Exp(kP sigma T) R shrinks it.
     const Vec3<S> sigma = Vec3<S>(f / nf).cross(Vec3<S>(expected_world / ne));
-    const S T = S(to_ns - from_ns) * S(1e-9);
+    const S T = hal::seconds<S>(to_ns - from_ns);
     bias_ -= ki_ * T * (R_.transpose() * sigma);
     const Mat3<S> C = so3::exp<S>(Vec3<S>(kp_ * T * sigma));
     R_ = C * R_;
@@ -214,16 +214,16 @@ template <typename S> class AttitudeEstimator {
   void record(hal::TimeNs t0, const Vec3<S>& f0, hal::TimeNs t1, const Vec3<S>& f1, bool turning) {
     if (!(t1 > t0)) return;
     const std::int64_t bin = config_.aid_bin_ns;
-    const S inv = S(1) / S(t1 - t0);
+    const S inv = S(1) / hal::nanoseconds<S>(t1 - t0);
     hal::TimeNs a = t0;
     Vec3<S> fa = f0;
     while (a < t1) {
       const std::int64_t k = floor_div(a, bin);
       const hal::TimeNs b = (k + 1) * bin < t1 ? (k + 1) * bin : t1;
-      const Vec3<S> fb = b == t1 ? f1 : Vec3<S>(f0 + (f1 - f0) * (S(b - t0) * inv));
+      const Vec3<S> fb = b == t1 ? f1 : Vec3<S>(f0 + (f1 - f0) * (hal::nanoseconds<S>(b - t0) * inv));
       AidBin& slot = bins_[std::size_t(k % kAidBins)];
       if (slot.index != k) slot = AidBin{Vec3<S>::Zero(), k, 0, false};
-      slot.integral += (fa + fb) * (S(0.5e-9) * S(b - a));
+      slot.integral += (fa + fb) * (S(0.5e-9) * hal::nanoseconds<S>(b - a));
       slot.covered_ns += b - a;
       slot.turning = slot.turning || turning;
       last_bin_ = k;
@@ -252,7 +252,7 @@ template <typename S> class AttitudeEstimator {
     gyro_sum_ += s.gyro;
     accel_sum_ += s.accel;
     ++count_;
-    const S elapsed = S(s.timestamp_ns - calibration_start_ns_) * S(1e-9);
+    const S elapsed = hal::seconds<S>(s.timestamp_ns - calibration_start_ns_);
     if (elapsed + S(1e-9) < config_.calibration_s) return;
     const S inv = S(1) / S(count_);
     bias_ = gyro_sum_ * inv;
@@ -317,8 +317,8 @@ template <typename S> class BaseEstimator {
   template <int N>
   void update(const SE3<S>& g0t, const Mat3N<S, N>& J_omega, const VecN<S, N>& qd, const Mat3<S>& R_t,
               const Vec3<S>& w_t, const Vec3<S>& specific_force, const hal::VehicleState<S>* vehicle) {
-    Mat3<S> R0 = R_t * g0t.R.transpose();
-    Vec3<S> w0 = g0t.R * (w_t - J_omega * qd);
+    Mat3<S> R0 = mul_by_transpose<S>(R_t, g0t.R);
+    Vec3<S> w0 = mul<S>(g0t.R, Vec3<S>(w_t - J_omega * qd));
     if (vehicle != nullptr && vehicle->has_rate) w0 = vehicle->rate;
     if (!initialised_) {
       w_f_ = w0;
@@ -334,10 +334,10 @@ template <typename S> class BaseEstimator {
       a0 = vehicle->acceleration;
       accel_ = a0;
     } else {
-      const Vec3<S> r = R0 * g0t.p;  // tool origin from the base origin, world
-      const Vec3<S> wr = R0 * w0, ar = R0 * w_dot_;
+      const Vec3<S> r = mul<S>(R0, g0t.p);  // tool origin from the base origin, world
+      const Vec3<S> wr = mul<S>(R0, w0), ar = mul<S>(R0, w_dot_);
       const Vec3<S> g(S(0), S(0), -gravity_);
-      a0 = R_t * specific_force + g - (ar.cross(r) + wr.cross(wr.cross(r)));
+      a0 = mul<S>(R_t, specific_force) + g - (cross<S>(ar, r) + cross<S>(wr, cross<S>(wr, r)));
       const S k = af_ * dt_ / (S(1) + af_ * dt_);
       accel_ += k * (a0 - accel_);
     }
@@ -345,7 +345,7 @@ template <typename S> class BaseEstimator {
     motion_.pose.p.setZero();
     motion_.twist << w0, Vec3<S>::Zero();
     // v = 0 in {0}: the body-frame v-dot is then the classical acceleration of the origin.
-    motion_.twist_dot << w_dot_, R0.transpose() * accel_;
+    motion_.twist_dot << w_dot_, mul_transpose<S>(R0, accel_);
   }
 
   /// The base motion for the dynamics (pose rotation, body twist with v = 0, its derivative).

@@ -28,8 +28,8 @@ template <typename S> class PoseController {
   PoseCommand<S> compute(const Mat3<S>& R_t, const Reference<S>& ref) {
     PoseCommand<S> out;
     const bool tool = law_ == PoseLaw::tool;
-    const Mat3<S> Re = tool ? Mat3<S>(R_t.transpose() * ref.R)   // eq 89
-                            : Mat3<S>(ref.R * R_t.transpose());  // eq 76
+    const Mat3<S> Re = tool ? mul_transpose<S>(R_t, ref.R)      // eq 89
+                            : mul_by_transpose<S>(ref.R, R_t);  // eq 76
     Vec3<S> e = so3::log<S>(Re);  // eq 78 / 91
     const S n = e.norm();
     // Correction 5: the law holds for |e_R| < pi. At the cut locus log's axis may flip between
@@ -41,12 +41,12 @@ template <typename S> class PoseController {
     const S kn = ke.norm();
     if (kn > max_rate_) ke *= max_rate_ / kn;
     if (tool) {
-      const Vec3<S> wd = ref.R.transpose() * ref.rate;  // eq 90: body rate of R_d
-      out.rate = Re * (wd + ke);                        // eq 97
+      const Vec3<S> wd = mul_transpose<S>(ref.R, ref.rate);  // eq 90: body rate of R_d
+      out.rate = mul<S>(Re, Vec3<S>(wd + ke));               // eq 97
     } else {
-      out.rate = R_t.transpose() * (Re.transpose() * (ref.rate + ke));  // eq 86, spatial -> body
+      out.rate = mul_transpose<S>(R_t, mul_transpose<S>(Re, Vec3<S>(ref.rate + ke)));  // eq 86, spatial -> body
     }
-    out.rate_dot = R_t.transpose() * ref.rate_dot;
+    out.rate_dot = mul_transpose<S>(R_t, ref.rate_dot);
     out.error = e;
     out.angle = n;
     return out;

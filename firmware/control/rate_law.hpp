@@ -76,7 +76,7 @@ template <typename S, int N> class RateController {
   /// base: the estimated base motion (BaseEstimator); w_c, w_c_dot: pose law output; w_t:
   /// estimated tool body rate.
   const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
-                                  const VecN<S, N>& q, const VecN<S, N>& qd, const Vec3<S>& w_c,
+                                  const VecN<S, N>& qd, const Vec3<S>& w_c,
                                   const Vec3<S>& w_c_dot, const Vec3<S>& w_t) {
     const Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
     Eigen::Matrix<S, N, 3> Jinv;
@@ -103,10 +103,10 @@ template <typename S, int N> class RateController {
       VecN<S, N> qdd = Jinv * (nu - Jd * qd - base_term);
       if constexpr (N > 3) qdd -= null_damping_ * (qd - Jinv * (J * qd));
       out_.qdd = qdd;
-      // rnea() adds the model's friction at the measured rates, sign(qd) included: at rest that is
-      // a bang-bang Coulomb term that kept the camera in a 20 Hz, 0.01 deg limit cycle. Take it
-      // out again and feed friction forward at the reference rates instead.
-      out_.unlimited = rnea<S, N>(model, data, base, q, qd, qdd) - friction_torque<S, N>(model, qd);
+      // Without the model's friction at the measured rates (rnea() adds it, sign(qd) included: at
+      // rest that is a bang-bang Coulomb term that kept the camera in a 20 Hz, 0.01 deg limit
+      // cycle); friction is fed forward at the reference rates instead, below.
+      out_.unlimited = rigid_body_torque<S, N>(model, data, base, qd, qdd);
       if (friction_) {
         // Joint friction (eq 72's tau_f), fed forward at the joint rates that realise the command,
         // qd_ref = J# (w_c - R_0t^T w_0) (eq 102 solved), not at the measured ones: a resting joint

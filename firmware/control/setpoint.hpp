@@ -186,7 +186,7 @@ template <typename S> class SetpointGenerator {
   // Second-order slew limiter: the reference chases the goal at most max_rate, with at most
   // max_acceleration, braking in time (speed <= sqrt(2 a |e|)), plus the goal's own rate.
   void slew(const Vec3<S>& goal_rate, S tau) {
-    const Vec3<S> e = so3::log<S>(Mat3<S>(goal_ * ref_.R.transpose()));  // spatial error
+    const Vec3<S> e = so3::log<S>(mul_by_transpose<S>(goal_, ref_.R));  // spatial error
     const S n = e.norm();
     S speed = std::sqrt(S(2) * config_.max_acceleration * n);
     speed = std::min(speed, config_.max_rate);
@@ -203,7 +203,7 @@ template <typename S> class SetpointGenerator {
     if (dn > dmax) dw *= dmax / dn;
     ref_.rate += dw;
     ref_.rate_dot = dw / dt_;
-    ref_.R = so3::exp<S>(Vec3<S>(ref_.rate * dt_)) * ref_.R;
+    ref_.R = mul<S>(so3::exp<S>(Vec3<S>(ref_.rate * dt_)), ref_.R);
     orthonormalize<S>(ref_.R);
   }
 

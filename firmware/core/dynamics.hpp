@@ -94,8 +94,10 @@ inline BodyWrench<S> newton_euler(S m, const Xyz<S>& hc, const Cols<S>& I, const
 // One recursive Newton-Euler pass (eq 20, 28, corrected 37 and 41) in the joint frames
 // {J_i}, where A_i = [e_z; h_i e_z]: fills data.joint (eq 18, as joint_transforms does),
 // data.twist, data.accel, data.wrench, data.tau (no friction) and data.base_wrench. accel0
-// carries gravity as a fictitious upward acceleration of the base.
-template <typename S, int N>
+// carries gravity as a fictitious upward acceleration of the base. kJointsGiven: data.joint
+// already holds the transforms for q (forward_kinematics ran), q is not read. kBaseWrench
+// false: data.base_wrench is left as it was (the rate loop does not need it).
+template <typename S, int N, bool kJointsGiven = false, bool kBaseWrench = true>
 inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<S>>& twist0,
                       const In<Vec6<S>>& accel0, const In<VecN<S, N>>& q, const In<VecN<S, N>>& qd,
                       const In<VecN<S, N>>& qdd, const In<Vec6<S>>& tip_wrench) {
@@ -104,31 +106,41 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
   // The base's own term of eq 41 first, G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 (G_0 in its 10-number
   // form: model.base_mass, base_first_moment, base_rotational_inertia), so that the base
   // motion need not stay live through the recursion.
-  const BodyWrench<S> F0 = newton_euler<S>(model.base_mass, xyz<S>(model.base_first_moment),
-                                            cols<S>(model.base_rotational_inertia), w0, v0, a0, b0);
+  BodyWrench<S> F0{};
+  if constexpr (kBaseWrench)
+    F0 = newton_euler<S>(model.base_mass, xyz<S>(model.base_first_moment), cols<S>(model.base_rotational_inertia), w0,
+                         v0, a0, b0);
   // Per-link values stay in locals (no aliasing with the Data stores).
   std::array<BodyWrench<S>, std::size_t(N)> Fb{};
   Xyz<S> w = w0, v = v0, a = a0, b = b0;
   // All sines and cosines first: a library call (float) in the middle of the recursion
   // would make the compiler spill every live value around it.
   std::array<S, std::size_t(N)> sq{}, cq{};
-  for (int i = 0; i < N; ++i) sincos<S>(q(i), sq[std::size_t(i)], cq[std::size_t(i)]);
+  if constexpr (!kJointsGiven)
+    for (int i = 0; i < N; ++i) sincos<S>(q(i), sq[std::size_t(i)], cq[std::size_t(i)]);
   // Forward: V_i = Ad^{-1} V_{i-1} + A_i qd_i (eq 20);
   // V-dot_i = Ad^{-1} V-dot_{i-1} + ad_{V_i} A_i qd_i + A_i qdd_i (eq 28), with
   // Ad^{-1} [w; v] = [R^T w; R^T (v - p x w)] for g_{J_{i-1},J_i}(q) = (R, p).
 #pragma GCC unroll 8
   for (int i = 0; i < N; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const S h = model.pitch(i), qi = q(i), qdi = qd(i), qddi = qdd(i);
-    // g_{J_{i-1},J_i}(q) = X_i exp([e_z; h e_z] q) (eq 18): R = X.R Rz(q), p = X.p + h q X.R e_z.
-    const SE3<S>& X = model.joint_home[k];
-    const Cols<S> XR = cols<S>(X.R);
-    const S s = sq[k], c = cq[k];
-    const Cols<S> Rk{c * XR.c0 + s * XR.c1, c * XR.c1 - s * XR.c0, XR.c2};
-    const Xyz<S> pk = xyz<S>(X.p) + (h * qi) * XR.c2;
+    const S h = model.pitch(i), qdi = qd(i), qddi = qdd(i);
+    Cols<S> Rk;
+    Xyz<S> pk;
     SE3<S>& g = data.joint[k];
-    store<S>(g.R, Rk);
-    g.p = Vec3<S>(pk.x, pk.y, pk.z);
+    if constexpr (kJointsGiven) {
+      Rk = cols<S>(g.R);
+      pk = xyz<S>(g.p);
+    } else {
+      // g_{J_{i-1},J_i}(q) = X_i exp([e_z; h e_z] q) (eq 18): R = X.R Rz(q), p = X.p + h q X.R e_z.
+      const SE3<S>& X = model.joint_home[k];
+      const Cols<S> XR = cols<S>(X.R);
+      const S s = sq[k], c = cq[k];
+      Rk = Cols<S>{c * XR.c0 + s * XR.c1, c * XR.c1 - s * XR.c0, XR.c2};
+      pk = xyz<S>(X.p) + (h * q(i)) * XR.c2;
+      store<S>(g.R, Rk);
+      g.p = Vec3<S>(pk.x, pk.y, pk.z);
+    }
     Xyz<S> wi = mul_transpose(Rk, w), vi = mul_transpose(Rk, v - cross(pk, w));
     Xyz<S> ai = mul_transpose(Rk, a), bi = mul_transpose(Rk, b - cross(pk, a));
     wi.z += qdi;
@@ -166,6 +178,7 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     ff = ff + Fb[k].f;
     store<S>(data.wrench[k], fm, ff);
     data.tau(i) = fm.z + model.pitch(i) * ff.z;  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
+    if (!kBaseWrench && i == 0) break;
     // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f], g = (R, p) as just stored.
     const SE3<S>& g = data.joint[k];
     const Cols<S> Rk = cols<S>(g.R);
@@ -173,7 +186,7 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     fm = Rk * fm + cross(xyz<S>(g.p), ff);
   }
   // Base (corrected eq 41): F_{f,0} = G_0 V-dot_0 - ad_{V_0}^T G_0 V_0 + Ad_{g_{0,1}}^{-T} F_{0,1}.
-  store<S>(data.base_wrench, fm + F0.n, ff + F0.f);
+  if constexpr (kBaseWrench) store<S>(data.base_wrench, fm + F0.n, ff + F0.f);
 }
 
 // Base acceleration with gravity folded in: V-dot_0 - [0; R_0^T g].
@@ -202,6 +215,19 @@ inline const VecN<S, N>& rnea(const Model<S, N>& model, Data<S, N>& data, const 
                     detail::accel_with_gravity<S>(base.pose.R, base.twist_dot, model.gravity), q, qd,
                     qdd, tip_wrench);
   data.tau += friction_torque<S, N>(model, qd);
+  return data.tau;
+}
+
+/// The rigid-body torques M qdd + c + g (eq 72 without friction and tip wrench; eq 107-109's
+/// h~ + M~ w_t-dot for the rate loop's qdd) on the joint transforms already in data.joint: the
+/// tick's forward_kinematics for this q computed them, and the recursion does not again.
+/// Writes data.tau and the rnea buffers but data.base_wrench; returns data.tau.
+template <typename S, int N>
+inline const VecN<S, N>& rigid_body_torque(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
+                                           const In<VecN<S, N>>& qd, const In<VecN<S, N>>& qdd) {
+  detail::rnea_pass<S, N, true, false>(model, data, base.twist,
+                                detail::accel_with_gravity<S>(base.pose.R, base.twist_dot, model.gravity),
+                                VecN<S, N>::Zero(), qd, qdd, Vec6<S>::Zero());
   return data.tau;
 }
 

@@ -43,10 +43,11 @@ template <typename S, int N>
 inline const Mat6N<S, N>& body_jacobian(const Model<S, N>& model, Data<S, N>& data) {
   SE3<S> g = model.joint_tool;  // g_{J_i,t}, starting at i = N
   for (int i = N - 1; i >= 0; --i) {
-    Vec6<S> A;  // the screw of joint i in {J_i}
-    A << S(0), S(0), S(1), S(0), S(0), model.pitch(i);
-    data.body_jacobian.col(i) = se3::Ad_inverse_apply<S>(g, A);
-    g = data.joint[static_cast<std::size_t>(i)] * g;
+    // Ad_g^{-1} A for the screw A = [e_z; h e_z] of joint i in {J_i}, g = (R, p):
+    // [R^T e_z; R^T (h e_z - p x e_z)], with p x e_z = (p_y, -p_x, 0).
+    const Vec3<S> u(-g.p.y(), g.p.x(), model.pitch(i));
+    data.body_jacobian.col(i) << g.R(2, 0), g.R(2, 1), g.R(2, 2), mul_transpose<S>(g.R, u);
+    if (i > 0) g = data.joint[static_cast<std::size_t>(i)] * g;
   }
   return data.body_jacobian;
 }

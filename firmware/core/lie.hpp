@@ -109,6 +109,29 @@ template <typename S> inline Vec3<S> mul_transpose(const Mat3<S>& R, const Vec3<
                  R(0, 2) * x(0) + R(1, 2) * x(1) + R(2, 2) * x(2));
 }
 
+/// A B for 3 x 3 matrices, written out: Eigen leaves the fixed-size product out of line on
+/// the Cortex-M (and packs it for SSE2 on the host), which costs more than the 27 multiplies.
+template <typename S> inline Mat3<S> mul(const Mat3<S>& A, const Mat3<S>& B) {
+  Mat3<S> C;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+  return C;
+}
+/// A^T B for 3 x 3 matrices, written out.
+template <typename S> inline Mat3<S> mul_transpose(const Mat3<S>& A, const Mat3<S>& B) {
+  Mat3<S> C;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) C(i, j) = A(0, i) * B(0, j) + A(1, i) * B(1, j) + A(2, i) * B(2, j);
+  return C;
+}
+/// A B^T for 3 x 3 matrices, written out.
+template <typename S> inline Mat3<S> mul_by_transpose(const Mat3<S>& A, const Mat3<S>& B) {
+  Mat3<S> C;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) C(i, j) = A(i, 0) * B(j, 0) + A(i, 1) * B(j, 1) + A(i, 2) * B(j, 2);
+  return C;
+}
+
 namespace so3 {
 
 /// hat: R^3 -> so(3), hat(w) x = w x x.
@@ -123,17 +146,48 @@ template <typename S> inline Vec3<S> vee(const Mat3<S>& W) {
   return Vec3<S>(W(2, 1) - W(1, 2), W(0, 2) - W(2, 0), W(1, 0) - W(0, 1)) / S(2);
 }
 
-/// Rodrigues: exp(hat(w)) = I + A hat(w) + B hat(w)^2.
+/// Rodrigues: exp(hat(w)) = I + A hat(w) + B hat(w)^2, with hat(w)^2 = w w^T - t^2 I, written
+/// out. A = sin t / t and B = (1 - cos t) / t^2 are even in t: below t^2 = 0.01 (every per-tick
+/// increment of the loop) their Taylor series in t^2 reach round-off without sqrt or sin
+/// (remainder below x^5 / 39916800 = 2.5e-18 for double).
 template <typename S> inline Mat3<S> exp(const Vec3<S>& w) {
-  const S t = w.norm();
-  const Mat3<S> W = hat(w);
-  return Mat3<S>::Identity() + detail::sinc(t) * W + detail::one_minus_cos_over_t2(t) * W * W;
+  const S x = w.x() * w.x() + w.y() * w.y() + w.z() * w.z();  // t^2
+  S A, B;
+  if (x < S(0.01)) {
+    A = S(1) + x * (S(-1) / S(6) + x * (S(1) / S(120) + x * (S(-1) / S(5040) + x * (S(1) / S(362880)))));
+    B = S(0.5) + x * (S(-1) / S(24) + x * (S(1) / S(720) + x * (S(-1) / S(40320) + x * (S(1) / S(3628800)))));
+  } else {
+    const S t = std::sqrt(x);
+    A = detail::sinc(t);
+    B = detail::one_minus_cos_over_t2(t);
+  }
+  const S Bxy = B * w.x() * w.y(), Bxz = B * w.x() * w.z(), Byz = B * w.y() * w.z();
+  const S Ax = A * w.x(), Ay = A * w.y(), Az = A * w.z();
+  const S d = S(1) - B * x;
+  Mat3<S> R;
+  R(0, 0) = d + B * w.x() * w.x(), R(0, 1) = Bxy - Az, R(0, 2) = Bxz + Ay;
+  R(1, 0) = Bxy + Az, R(1, 1) = d + B * w.y() * w.y(), R(1, 2) = Byz - Ax;
+  R(2, 0) = Bxz - Ay, R(2, 1) = Byz + Ax, R(2, 2) = d + B * w.z() * w.z();
+  return R;
 }
 
-/// log: SO(3) -> R^3 with |result| in [0, pi]. Goes through the quaternion
-/// (Shepperd's method in Eigen) and atan2, so it stays accurate at and near pi,
-/// where the trace formula loses all precision.
+/// log: SO(3) -> R^3 with |result| in [0, pi]. Near the identity (trace > 2.99, below 8.1 deg,
+/// as every per-tick error of the loop) from the skew part v = sin(t) u: log = (asin(s) / s) v
+/// with s = |v|, the series in s^2 < 0.01 to round-off (remainder below 2e-17); elsewhere
+/// through the quaternion (Shepperd's method in Eigen) and atan2, so it stays accurate at and
+/// near pi, where the trace formula loses all precision.
 template <typename S> inline Vec3<S> log(const Mat3<S>& R) {
+  const S tr = R(0, 0) + R(1, 1) + R(2, 2);
+  if (tr > S(2.99)) {
+    const Vec3<S> v(S(0.5) * (R(2, 1) - R(1, 2)), S(0.5) * (R(0, 2) - R(2, 0)), S(0.5) * (R(1, 0) - R(0, 1)));
+    const S x = v.x() * v.x() + v.y() * v.y() + v.z() * v.z();  // sin^2 t
+    if (x < S(0.01)) {
+      // asin(s)/s = sum_k (2k)! / (4^k (k!)^2 (2k + 1)) s^(2k)
+      const S k = S(1) + x * (S(1) / S(6) + x * (S(3) / S(40) + x * (S(5) / S(112) + x * (S(35) / S(1152) +
+                  x * (S(63) / S(2816) + x * (S(231) / S(13312) + x * (S(143) / S(10240))))))));
+      return k * v;
+    }
+  }
   Eigen::Quaternion<S> q(R);
   S w = q.w();
   Vec3<S> v = q.vec();
@@ -191,7 +245,7 @@ template <typename S> struct SE3 {
   Vec3<S> p = Vec3<S>::Zero();
 
   static SE3 Identity() { return SE3(); }
-  SE3 operator*(const SE3& o) const { return SE3{R * o.R, R * o.p + p}; }
+  SE3 operator*(const SE3& o) const { return SE3{mul<S>(R, o.R), Vec3<S>(mul<S>(R, o.p) + p)}; }
   SE3 inverse() const {
     SE3 g;
     g.R = R.transpose();

@@ -63,7 +63,7 @@ TYPED_TEST(RateLawTest, ComputedTorqueGivesTheCommandedToolAcceleration) {
     const BaseMotion<S> base{st.base.pose.template cast<S>(), st.base.twist.template cast<S>(),
                              st.base.twist_dot.template cast<S>()};
     kinematics<S, N>(m, data, st.q.template cast<S>());
-    const RateOutput<S, N>& out = law.compute(m, data, base, st.q.template cast<S>(), st.qd.template cast<S>(), wc, wcd, wt);
+    const RateOutput<S, N>& out = law.compute(m, data, base, st.qd.template cast<S>(), wc, wcd, wt);
     if (out.manipulability < S(0.2)) continue;  // too close to singular for an exact check
     // The plant's answer to that torque: forward dynamics in double.
     Data<double, N> dd;
@@ -124,10 +124,10 @@ TYPED_TEST(RateLawTest, FrictionIsFedForwardAtTheReferenceRatesWithoutChatter) {
     const VecN<S, N> q = st.q.template cast<S>(), qd = st.qd.template cast<S>();
     kinematics<S, N>(m, data, q);
     kinematics<S, N>(m0, data0, q);
-    const RateOutput<S, N>& out = law.compute(m, data, base, q, qd, wc, Vec3<S>::Zero(), wt);
+    const RateOutput<S, N>& out = law.compute(m, data, base, qd, wc, Vec3<S>::Zero(), wt);
     if (out.manipulability < S(0.2)) continue;
     const VecN<double, N> t = out.unlimited.template cast<double>();
-    const VecN<double, N> t0 = law0.compute(m0, data0, base, q, qd, wc, Vec3<S>::Zero(), wt).unlimited.template cast<double>();
+    const VecN<double, N> t0 = law0.compute(m0, data0, base, qd, wc, Vec3<S>::Zero(), wt).unlimited.template cast<double>();
     // The reference rates, independently: double kinematics, the exact (N = 3) or minimum-norm
     // (N > 3) inverse.
     Data<double, N> dd;
@@ -157,9 +157,9 @@ TYPED_TEST(RateLawTest, FrictionIsFedForwardAtTheReferenceRatesWithoutChatter) {
   VecN<S, N> qd = VecN<S, N>::Constant(S(1e-6));
   const BaseMotion<S> base{};
   kinematics<S, N>(m, data, q);
-  const VecN<S, N> up = law.compute(m, data, base, q, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
+  const VecN<S, N> up = law.compute(m, data, base, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
   law.reset();
-  const VecN<S, N> down = law.compute(m, data, base, q, VecN<S, N>(-qd), Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
+  const VecN<S, N> down = law.compute(m, data, base, VecN<S, N>(-qd), Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).unlimited;
   EXPECT_LT((up - down).norm(), S(1e-4) * std::max(S(1), up.norm()));
   // Positive control: inverse dynamics at the measured rates flips by 2 coulomb.
   const VecN<S, N> r_up = rnea<S, N>(m, data, base, q, qd, VecN<S, N>::Zero());
@@ -233,15 +233,15 @@ TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
   // A large persistent error saturates the torque: the integrator must not grow.
   kinematics<S, N>(m, data, q);
   for (int k = 0; k < 2000; ++k)
-    law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero());
-  EXPECT_TRUE(law.compute(m, data, base, q, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero()).saturated);
+    law.compute(m, data, base, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero());
+  EXPECT_TRUE(law.compute(m, data, base, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero()).saturated);
   EXPECT_LT(law.integral().norm(), S(1e-6)) << "integral " << law.integral().transpose();
   // Positive control: without saturation it integrates.
   c.torque_limit.setConstant(S(1e6));
   law.configure(c, m, data);
   kinematics<S, N>(m, data, q);
   for (int k = 0; k < 10; ++k)
-    law.compute(m, data, base, q, qd, Vec3<S>(S(0.2), S(-0.1), S(0.1)), Vec3<S>::Zero(), Vec3<S>::Zero());
+    law.compute(m, data, base, qd, Vec3<S>(S(0.2), S(-0.1), S(0.1)), Vec3<S>::Zero(), Vec3<S>::Zero());
   EXPECT_NEAR(double(law.integral().x()), 10 * 0.2 / 1000.0, 1e-6);
 }
 
@@ -261,13 +261,13 @@ TYPED_TEST(RateLawTest, PidOnlyBaselineHasNoModelFeedForward) {
   base.twist_dot(5) = S(3);  // a base acceleration the computed torque would compensate
   kinematics<S, N>(m, data, q);
   // Zero error: no torque at all (the computed-torque law would output the gravity and bias torque).
-  const VecN<S, N> t0 = law.compute(m, data, base, q, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
+  const VecN<S, N> t0 = law.compute(m, data, base, qd, Vec3<S>::Zero(), Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
   EXPECT_EQ(t0.norm(), S(0));
   // With an error: tau = diag(M(0)) J# (Kp e + Ki e dt), computed here independently.
   law.reset();
   kinematics<S, N>(m, data, q);
   const Vec3<S> e(S(0.1), S(-0.2), S(0.05));
-  const VecN<S, N> t = law.compute(m, data, base, q, qd, e, Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
+  const VecN<S, N> t = law.compute(m, data, base, qd, e, Vec3<S>::Zero(), Vec3<S>::Zero()).torque;
   Data<double, N> dd;
   const Model<double, N> md = m.template cast<double>();
   const VecN<double, N> Mdiag = mass_matrix<double, N>(md, dd, VecN<double, N>::Zero()).diagonal();

@@ -29,7 +29,7 @@ case "$mode" in
     ;;
   stack)
     ci="$bin/firmware/targets/cortex_m/CMakeFiles/gimbal_loop_m4f.dir/loop_image.cpp.ci"
-    python3 "$src/firmware/targets/cortex_m/stack_usage.py" 'ControlLoop<S, N>::step\(\)' "$ci"
+    python3 "$src/firmware/targets/cortex_m/stack_usage.py" 'Controller<S, N>::tick\(' "$ci"
     report=$(python3 "$src/firmware/targets/cortex_m/stack_usage.py" '^int image_main\(\)' "$ci")
     echo "$report" | head -1
     need=$(echo "$report" | head -1 | sed -E 's/.*: ([0-9]+) bytes worst case/\1/')

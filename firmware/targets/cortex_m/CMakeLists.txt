@@ -34,6 +34,11 @@ function(gimbal_image target stack)
   cmake_parse_arguments(I "NO_DOUBLE" "" "" ${ARGN})
   set_target_properties(${target} PROPERTIES SUFFIX ".elf")
   target_link_libraries(${target} PRIVATE gimbal_cortex_m)
+  # -O3: Eigen's fixed-size code needs the inlining (the 3-axis tick costs 10,468 instructions at
+  # -O2, 39,700 at -Os, 6,900 at -O3); -ffp-contract=fast: the FPv4's fused multiply-add (std=c++17
+  # alone leaves every a * b + c as two roundings and two instructions); -fno-math-errno: sqrtf
+  # is the VSQRT instruction, not a call that may set errno. docs/performance.md has the figures.
+  target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno)
   target_link_options(${target} PRIVATE
     -T${PROJECT_SOURCE_DIR}/firmware/targets/cortex_m/mps2_an386.ld -Wl,--defsym=_stack_size=${stack}
     -nostartfiles --specs=nano.specs
@@ -51,5 +56,5 @@ endfunction()
 add_executable(gimbal_loop_m4f loop_image.cpp)
 target_link_libraries(gimbal_loop_m4f PRIVATE gimbal_control gimbal_warnings gimbal_freestanding)
 target_compile_definitions(gimbal_loop_m4f PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DEBUG)
-target_compile_options(gimbal_loop_m4f PRIVATE -O2 -fstack-usage -fcallgraph-info=su)
+target_compile_options(gimbal_loop_m4f PRIVATE -fstack-usage -fcallgraph-info=su)
 gimbal_image(gimbal_loop_m4f 0x1000 NO_DOUBLE)

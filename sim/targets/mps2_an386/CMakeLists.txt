@@ -5,5 +5,4 @@
 add_executable(gimbal_mps2_an386 run_loop.cpp)
 target_link_libraries(gimbal_mps2_an386 PRIVATE gimbal_control gimbal_plant gimbal_warnings gimbal_freestanding)
 target_compile_definitions(gimbal_mps2_an386 PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DEBUG)
-target_compile_options(gimbal_mps2_an386 PRIVATE -O2)
 gimbal_image(gimbal_mps2_an386 0x4000)
