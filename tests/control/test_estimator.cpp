@@ -44,6 +44,19 @@ template <typename S> double angle_between(const Mat3<S>& a, const Mat3<double>&
   return so3::log<double>(Mat3<double>(a.template cast<double>().transpose() * b)).norm();
 }
 
+// hal::nanoseconds and hal::seconds (the estimator's dt, the aid windows) give what the plain
+// 64-bit conversion gives, on both sides of the 32-bit shortcut.
+TYPED_TEST(EstimatorTest, TimeDifferencesConvertAsThe64BitConversion) {
+  using S = TypeParam;
+  for (const hal::TimeNs d : {hal::TimeNs(0), hal::TimeNs(1), hal::TimeNs(-1), hal::TimeNs(1'000'000), hal::TimeNs(-999'999),
+                              hal::TimeNs(2147483646), hal::TimeNs(2147483647), hal::TimeNs(-2147483647), hal::TimeNs(-2147483648LL),
+                              hal::TimeNs(5'000'000'123LL), hal::TimeNs(-5'000'000'123LL),
+                              std::numeric_limits<hal::TimeNs>::max(), std::numeric_limits<hal::TimeNs>::min()}) {
+    EXPECT_EQ(hal::nanoseconds<S>(d), S(d)) << d;
+    EXPECT_EQ(hal::seconds<S>(d), S(d) * S(1e-9)) << d;
+  }
+}
+
 TYPED_TEST(EstimatorTest, CalibratesBiasAndLevelsAtRest) {
   using S = TypeParam;
   AttitudeEstimator<S> est;

@@ -112,6 +112,32 @@ TYPED_TEST(Dynamics, RneaAtZeroAccelerationIsBias) {
   }
 }
 
+// eq 72 and 107-109: the rate loop's rigid_body_torque, on the joint transforms forward_kinematics
+// left in data.joint, is M(q) qdd + c + g (the composite-rigid-body M, bias by rnea), with
+// friction left out even where the model has it; it leaves data.base_wrench alone.
+TYPED_TEST(Dynamics, RigidBodyTorqueIsMassMatrixTimesQddPlusBias) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(315 + N);
+  for (int im = 0; im < kModels; ++im) {
+    test::ModelOptions opt;
+    opt.friction = im % 2 == 0;
+    const Model<S, N> ms = test::random_model<N>(rng, opt).template cast<S>();
+    for (int is = 0; is < kStates; ++is) {
+      const State<S, N> ss = test::random_state<N>(rng).template cast<S>();
+      Data<S, N> ref;
+      const VecN<S, N> expected = mass_matrix<S, N>(ms, ref, ss.q) * ss.qdd + bias_torque<S, N>(ms, ref, ss.base, ss.q, ss.qd);
+      Data<S, N> data;
+      data.base_wrench.setConstant(S(7));
+      forward_kinematics<S, N>(ms, data, ss.q);
+      const VecN<S, N>& tau = rigid_body_torque<S, N>(ms, data, ss.base, ss.qd, ss.qdd);
+      EXPECT_EQ(&tau, &data.tau);
+      EXPECT_TRUE(near(tau, expected, Tol<S>::exact)) << "model " << im << " state " << is;
+      EXPECT_EQ(data.base_wrench, Vec6<S>::Constant(S(7)));
+    }
+  }
+}
+
 // eq 72: column i of M is rnea(qdd = e_i) - rnea(qdd = 0) (moving base, friction and tip wrench
 // cancel in the difference).
 TYPED_TEST(Dynamics, MassMatrixColumnsFromRneaDifferences) {

@@ -1,5 +1,5 @@
 // SO(3) and SE(3) of firmware/core/lie.hpp, for float and double: hat/vee, exp/log on the
-// hard cases (identity, tiny angles, exactly pi, pi - 1e-6, conjugated pi rotations,
+// hard cases (identity, tiny angles, both sides of the series branches, exactly pi, pi - 1e-6, conjugated pi rotations,
 // quaternion w = -1, 1000 random elements), adjoints and the matrix-free actions, left and
 // right Jacobians against central finite differences, quaternion round trips.
 //
@@ -57,7 +57,9 @@ template <typename S> std::vector<Vec3<double>> hard_vectors_below_pi(Rng& rng) 
   const Vec3<double> axes[] = {Vec3<double>::UnitX(), Vec3<double>::UnitY(), Vec3<double>::UnitZ(),
                                rng.unit3(), rng.unit3()};
   for (const Vec3<double>& a : axes) {
-    for (double t : {1e-5, 1e-9, 1e-3, 0.3, 1.0, 2.0, kPi - 1e-3, kPi - 1e-6,
+    // 0.05 to 0.1002: both sides of so3::exp's series branch (t^2 < 0.01) and of log's
+    // (trace > 2.99, t < 0.10017).
+    for (double t : {1e-5, 1e-9, 1e-3, 0.05, 0.0999, 0.1, 0.1001, 0.1002, 0.3, 1.0, 2.0, kPi - 1e-3, kPi - 1e-6,
                      double(LieThresholds<S>::series), double(LieThresholds<S>::tiny)}) {
       ws.push_back(a * t);
       ws.push_back(-a * t);
