@@ -46,11 +46,7 @@ endif()
 # of CI for no input they take from outside.
 if(CMAKE_CROSSCOMPILING)
   # aarch64 under qemu-aarch64: the firmware (core numerics, the loop) and the HAL (codecs,
-  # buses, drives) with their unit tests; the host tools, oracles and SIL are the host's.
-  # CI builds every HAL suite and, of firmware/, the Lie group, sin/cos, dynamics and estimator
-  # suites (CI's time budget: the rest adds about 5 min of cross compiling on 2 cores);
-  # -DGIMBAL_CROSS_ALL_SUITES=ON builds every firmware suite too (all pass, docs/bring-up.md).
-  option(GIMBAL_CROSS_ALL_SUITES "Cross builds: every firmware suite, not only CI's subset" OFF)
+  # buses, drives) with all their unit tests; the host tools, oracles and SIL are the host's.
   set(GIMBAL_TEST_DIRS core control protocols can drives)
 elseif(GIMBAL_SANITIZE)
   # (the controller suite of tests/control ran here too until the aarch64 leg needed its

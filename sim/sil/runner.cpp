@@ -233,7 +233,14 @@ template <typename S, int N> ScenarioPlant<S, N> make_scenario_plant(const Scena
     quiet.faults = {};
     auto settle = std::make_unique<sim::PlantSimulation<S, N>>(plant_model, quiet);
     settle->reset(q0.template cast<S>(), VecN<S, N>::Zero());
-    for (int k = 0; k < 2000; ++k) settle->advance(1'000'000);
+    // It starts at the static equilibrium, so it is usually at rest within milliseconds: it ends
+    // once every joint has stayed below 1e-9 rad/s for 50 ms (the rest of the 2 s would move
+    // q by less than 1e-9 rad), which keeps the sanitised builds' runs short.
+    int still_ms = 0;
+    for (int k = 0; k < 2000 && still_ms < 50; ++k) {
+      settle->advance(1'000'000);
+      still_ms = settle->qd().cwiseAbs().maxCoeff() < S(1e-9) ? still_ms + 1 : 0;
+    }
     q0 = settle->q().template cast<double>();
   }
   plant->reset(q0.template cast<S>(), VecN<S, N>::Zero());

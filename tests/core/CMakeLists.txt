@@ -1,9 +1,6 @@
 # Suites of firmware/core (Lie groups, kinematics, dynamics, allocation-freedom, the seed's
 # corrections). Each runs for float and double.
 set(suites lie sincos kinematics dynamics allocation seed_corrections)
-if(CMAKE_CROSSCOMPILING AND NOT GIMBAL_CROSS_ALL_SUITES)
-  set(suites lie sincos dynamics)  # CI's aarch64 subset (tests/CMakeLists.txt)
-endif()
 foreach(suite ${suites})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.cpp)
     # The allocation suite defines EIGEN_RUNTIME_NO_MALLOC (tests/support/alloc_hook.hpp): it
