@@ -125,6 +125,9 @@ struct CommandInputConfig {
   std::array<std::uint8_t, 8> sources{};  ///< accepted source node IDs (first `source_count`)
   std::size_t source_count = 0;
   std::int64_t min_interval_ns = 10'000'000;  ///< commands closer together are dropped (rate limit)
+  /// ANGULAR_VELOCITY mode: a rate is held this long after the last command that set it, then
+  /// zeroed (the camera stops, in rate mode) [ns].
+  std::int64_t rate_timeout_ns = 500'000'000;
   /// Period of our uavcan.equipment.camera_gimbal.Status [ns] (0: not sent). Sent only when
   /// `enabled`.
   std::int64_t status_interval_ns = 100'000'000;

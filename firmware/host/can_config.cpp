@@ -474,6 +474,7 @@ void Loader::read_commands(Reader& t) {
   cmd.gimbal_id = std::uint8_t(t.integer("gimbal_id", 0, 0, 255));
   c_.command_rate_hz = t.number("max_rate_hz", 100, 0, 1000, true);
   cmd.min_interval_ns = std::int64_t(std::llround(1e9 / c_.command_rate_hz));
+  cmd.rate_timeout_ns = std::int64_t(std::llround(1e6 * t.number("rate_timeout_ms", 500, 1, 10000)));
   const auto sources = t.integer_list("sources", 1, 127);
   if (sources) {
     if (sources->size() > cmd.sources.size())
@@ -489,7 +490,7 @@ void Loader::read_commands(Reader& t) {
   }
   if (cmd.enabled && cmd.source_count == 0 && (!t.has("sources") || sources))
     t.error(t.node("sources"), "sources", "is required with enabled = true: the node IDs of the autopilots whose commands count");
-  t.finish("keys of [commands]: enabled, gimbal_id, sources, max_rate_hz");
+  t.finish("keys of [commands]: enabled, gimbal_id, sources, max_rate_hz, rate_timeout_ms");
 }
 
 void Loader::read_other(Reader& o, std::size_t index) {

@@ -256,6 +256,7 @@ TEST(CanConfig, EveryRuleNamesItsKey) {
       {bus() + j3 + "[commands]\nenabled = true\nsources = [0]\n", "commands.sources[0]: must be in [1, 127]"},
       {bus() + j3 + "[commands]\ngimbal_id = 256\n", "commands.gimbal_id: must be in [0, 255]"},
       {bus() + j3 + "[commands]\nmax_rate_hz = 0\n", "commands.max_rate_hz: must be in (0, 1000]"},
+      {bus() + j3 + "[commands]\nrate_timeout_ms = 0\n", "commands.rate_timeout_ms: must be in [1, 10000]"},
       // bus load above 100 %: 3 MIT motors at 2 kHz
       {"control_rate_hz = 2000\n" + bus() + j3, "bus load: 162 % of 1000000 bit/s with worst-case bit stuffing: above 100 %"},
       // model

@@ -443,6 +443,46 @@ TEST(Runtime, AngularCommandsBySourceNormAndRate) {
   EXPECT_EQ(r.runtime.commands_applied(), 2u);
 }
 
+// ANGULAR_VELOCITY: the rate quaternion (the rotation of one second) becomes a rate command,
+// its rotation vector the pan / tilt / roll rates; a non-unit one is refused; the rate is
+// zeroed when no command follows within commands.rate_timeout_ms (500 ms by default).
+TEST(Runtime, AngularVelocityCommandsPanAndTimeOut) {
+  Rig r;
+  ASSERT_GT(r.start_until_active(), 0);
+  r.steps(300);  // past the recenter on start
+  auto send = [&](std::uint8_t tid, const std::array<double, 4>& q_xyzw) {
+    for (const CanFrame& f : angular_command_frames<double>(5, tid, 0, 0, q_xyzw)) r.peer.node->send(f);
+  };
+  auto heading = [&] {
+    const Mat3<double>& G = r.runtime.controller().setpoint().goal();
+    return std::atan2(G(1, 0), G(0, 0));
+  };
+  send(0, {0, 0, 0.5, 0.5});  // norm 0.71: refused (the backend's rate limit still counts it)
+  r.steps(100);
+  EXPECT_EQ(r.runtime.commands_refused(), 1u);
+  EXPECT_EQ(r.runtime.commands_applied(), 0u);
+  const double h0 = heading();
+  // 0.2 rad/s of pan: the rotation of 0.2 rad about z in one second.
+  const std::array<double, 4> pan{0, 0, std::sin(0.1), std::cos(0.1)};
+  std::uint8_t tid = 1;
+  for (int k = 0; k < 4; ++k) {  // every 100 ms for 0.4 s
+    send(tid++, pan);
+    r.steps(100);
+  }
+  EXPECT_EQ(r.runtime.controller().outputs().mode, control::Mode::rate);
+  EXPECT_EQ(r.runtime.commands_applied(), 4u);
+  EXPECT_NEAR(heading() - h0, 0.2 * 0.4, 0.2 * 0.001);  // the goal pans at the rate (within a tick)
+  EXPECT_EQ(r.runtime.rate_timeouts(), 0u);
+  r.steps(450);  // 550 ms after the last command (sent at 0.3 s)
+  EXPECT_EQ(r.runtime.rate_timeouts(), 1u);
+  const double h1 = heading();
+  EXPECT_NEAR(h1 - h0, 0.2 * (0.3 + 0.5), 0.2 * 0.002);  // held until 500 ms after it, within two ticks
+  r.steps(200);
+  EXPECT_EQ(heading(), h1);  // stopped
+  EXPECT_EQ(r.runtime.controller().outputs().mode, control::Mode::rate);
+  EXPECT_EQ(r.runtime.controller().state(), Lifecycle::active);
+}
+
 TEST(Runtime, ShutdownSendsZeroTorqueThenExitMotorMode) {
   Rig r;
   ASSERT_GT(r.start_until_active(), 0);

@@ -151,8 +151,8 @@ void Runtime::tick() {
 
   backend_->poll(now);
   // The autopilot's camera_gimbal.AngularCommand (sources, gimbal id, norm and rate checked by
-  // the backend): orientation modes become angle commands; angular velocity is not applied
-  // (its quaternion convention is the autopilot's, unverified: docs/drives.md).
+  // the backend): orientation modes become angle commands, ANGULAR_VELOCITY a rate command
+  // (docs/drives.md, "Command input"), held only while commands keep coming.
   hal::drives::GimbalCommand<Scalar> gc;
   if (backend_->commands().read(gc)) {
     if (gc.mode == protocols::dronecan::GimbalMode::orientation_fixed_frame ||
@@ -163,9 +163,36 @@ void Runtime::tick() {
       c.frame = gc.mode == protocols::dronecan::GimbalMode::orientation_fixed_frame ? control::AngleFrame::world
                                                                                      : control::AngleFrame::vehicle;
       if (controller_.command(c)) ++commands_applied_;
+      bus_rate_held_ = false;
     } else {
-      ++commands_ignored_;
+      // The rate quaternion is the rotation the camera makes in one second: its rotation vector
+      // is the rate [rad/s], x roll and y tilt about the camera's axes, z pan about the vertical
+      // (the rate mode's axes; the setpoint clamps each to setpoint.command_rate_limit).
+      const Scalar n = gc.quaternion_wxyz.norm();
+      if (!(std::abs(n - Scalar(1)) <= Scalar(0.05))) {
+        ++commands_refused_;
+      } else {
+        const Vec3<Scalar> w = so3::log<Scalar>(so3::from_quaternion_wxyz<Scalar>(Vec4<Scalar>(gc.quaternion_wxyz / n)));
+        control::Command<Scalar> c;
+        c.mode = control::Mode::rate;
+        c.roll_rate = w.x();
+        c.tilt_rate = w.y();
+        c.pan_rate = w.z();
+        if (controller_.command(c)) {
+          ++commands_applied_;
+          bus_rate_held_ = true;
+          bus_rate_ns_ = now;
+        }
+      }
     }
+  }
+  if (bus_rate_held_ && now - bus_rate_ns_ > system_.commands.rate_timeout_ns) {
+    // The autopilot stopped sending rates: stop turning (still in rate mode, holding here).
+    control::Command<Scalar> c;
+    c.mode = control::Mode::rate;
+    controller_.command(c);
+    bus_rate_held_ = false;
+    ++rate_timeouts_;
   }
   const control::Outputs<Scalar, kJoints>& out = loop_->step();
   backend_->send_commands(clock_.now_ns());
@@ -352,7 +379,7 @@ nlohmann::json summary_object(const Runtime& rt, const LoopStats& stats, const h
   }
   j["supervisor_events"] = ev;
   j["supervisor_events_dropped"] = rt.events_dropped();
-  j["commands"] = {{"applied", rt.commands_applied()}, {"ignored_angular_velocity", rt.commands_ignored()},
+  j["commands"] = {{"applied", rt.commands_applied()}, {"refused_rate_quaternion", rt.commands_refused()}, {"rate_timeouts", rt.rate_timeouts()},
                    {"rx", rejects_json(rt.backend().commands().counters().rx)},
                    {"wrong_gimbal", rt.backend().commands().counters().wrong_gimbal},
                    {"rate_limited", rt.backend().commands().counters().rate_limited}};

@@ -104,9 +104,13 @@ class Runtime {
   std::uint32_t events_dropped() const { return events_dropped_; }
   const BusOffStats& bus_off() const { return bus_off_; }
   TimeNs started_ns() const { return start_ns_; }
-  /// AngularCommands given to the controller (orientation modes), and those not applied (angular velocity).
+  /// AngularCommands given to the controller (every mode), and ANGULAR_VELOCITY ones refused
+  /// (a rate quaternion further than 0.05 from unit norm).
   std::uint32_t commands_applied() const { return commands_applied_; }
-  std::uint32_t commands_ignored() const { return commands_ignored_; }
+  std::uint32_t commands_refused() const { return commands_refused_; }
+  /// Rates from ANGULAR_VELOCITY commands zeroed because no command followed within
+  /// commands.rate_timeout_ms.
+  std::uint32_t rate_timeouts() const { return rate_timeouts_; }
 
  private:
   hal::CanBus& bus_;
@@ -132,7 +136,9 @@ class Runtime {
   bool was_bus_off_ = false;
   TimeNs last_recover_ns_ = -1;
   TimeNs start_ns_ = 0;
-  std::uint32_t commands_applied_ = 0, commands_ignored_ = 0;
+  std::uint32_t commands_applied_ = 0, commands_refused_ = 0, rate_timeouts_ = 0;
+  bool bus_rate_held_ = false;  ///< a rate from an ANGULAR_VELOCITY command is being applied
+  TimeNs bus_rate_ns_ = 0;      ///< the tick that applied it
 };
 
 /// What run_loop measured besides the Runtime's own figures.
