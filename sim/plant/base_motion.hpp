@@ -143,7 +143,14 @@ inline Envelope window(double t, double start, double duration, double ramp) {
 }
 
 /// Sum of tones x(t) = sum a_k sin(w_k t + phi_k).
+///
+/// The plant samples it at RK4's half steps, one after the other: a call one step after the
+/// previous one (the same step, to 1e-9 of it) turns every tone's (sin, cos) by the step's
+/// rotation, a complex multiply instead of a sin and a cos (the tones were three quarters of
+/// the SIL's time); every kReanchor steps, and at any other time, it evaluates them directly,
+/// so the turned values stay within about 1e-12 of the direct ones.
 struct ToneSum {
+  static constexpr int kReanchor = 64;
   std::array<double, kMaxTones> omega{}, amp{}, phase{};
   int count = 0;
 
@@ -152,6 +159,7 @@ struct ToneSum {
   /// 2: its acceleration), i.e. a_k w_k^order = rms sqrt(2 / count).
   void generate(Rng& rng, int n, double low_hz, double high_hz, double rms, int order) {
     count = 0;
+    have_last_ = false;
     if (!(rms > 0) || n <= 0) return;
     count = n < kMaxTones ? n : kMaxTones;
     const double a = rms * std::sqrt(2.0 / double(count));
@@ -162,16 +170,50 @@ struct ToneSum {
     }
   }
   Signal at(double t) const {
-    Signal s;
-    for (std::size_t k = 0; k < std::size_t(count); ++k) {
-      const double th = omega[k] * t + phase[k];
-      const double sn = std::sin(th), cs = std::cos(th);
-      s.x += amp[k] * sn;
-      s.xd += amp[k] * omega[k] * cs;
-      s.xdd -= amp[k] * omega[k] * omega[k] * sn;
+    if (count == 0) return Signal{};
+    const double dt = t - last_t_;
+    if (have_last_ && dt == 0) return last_;
+    const std::size_t n = std::size_t(count);
+    if (have_last_ && turned_ < kReanchor && dt > 0 && std::abs(dt - step_) <= 1e-9 * step_) {
+      for (std::size_t k = 0; k < n; ++k) {
+        const double sn = sn_[k] * dcs_[k] + cs_[k] * dsn_[k];
+        cs_[k] = cs_[k] * dcs_[k] - sn_[k] * dsn_[k];
+        sn_[k] = sn;
+      }
+      ++turned_;
+    } else {
+      if (have_last_ && dt > 0 && !(std::abs(dt - step_) <= 1e-9 * step_)) {
+        step_ = dt;  // a new step: its rotation per tone
+        for (std::size_t k = 0; k < n; ++k) {
+          dsn_[k] = std::sin(omega[k] * dt);
+          dcs_[k] = std::cos(omega[k] * dt);
+        }
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        const double th = omega[k] * t + phase[k];
+        sn_[k] = std::sin(th);
+        cs_[k] = std::cos(th);
+      }
+      turned_ = 0;
     }
+    Signal s;
+    for (std::size_t k = 0; k < n; ++k) {
+      s.x += amp[k] * sn_[k];
+      s.xd += amp[k] * omega[k] * cs_[k];
+      s.xdd -= amp[k] * omega[k] * omega[k] * sn_[k];
+    }
+    last_t_ = t;
+    have_last_ = true;
+    last_ = s;
     return s;
   }
+
+ private:
+  mutable std::array<double, kMaxTones> sn_{}, cs_{}, dsn_{}, dcs_{};  // sin, cos of each tone now; of its step
+  mutable double last_t_ = 0, step_ = -1;
+  mutable int turned_ = 0;
+  mutable bool have_last_ = false;
+  mutable Signal last_{};
 };
 
 /// x(t) e(t) for an onset envelope e with its derivatives (product rule).

@@ -4,11 +4,18 @@
 # - runtime_vcan (label `vcan`, run inside UML by tests/vcan/run_in_uml.sh): gimbal-fw as a
 #   process on vcan0 against an independent python3-can peer (its own DroneCAN framing and
 #   CRC, MIT frames by hand): torque frames, SIGINT shutdown, IMU loss.
+# - runtime_fw_needs_imu (label `runtime`): gimbal-fw refuses a configuration without [imu].
 if(TARGET gimbal_runtime)
   find_package(nlohmann_json 3 REQUIRED)
   gimbal_test(test_runtime SOURCES test_runtime.cpp LIBS gimbal_runtime nlohmann_json::nlohmann_json LABELS runtime)
   target_include_directories(test_runtime PRIVATE ${PROJECT_SOURCE_DIR}/hal)
   if(TARGET gimbal-fw)
+    # A configuration without [imu] is refused before the bus is opened (on Linux the IMU comes
+    # from the bus; the shipped GM6020 configuration is for a board with its own IMU).
+    add_test(NAME runtime_fw_needs_imu
+             COMMAND gimbal-fw --config ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/gm6020_3axis.toml --duration 0.1)
+    set_tests_properties(runtime_fw_needs_imu PROPERTIES LABELS runtime
+                         PASS_REGULAR_EXPRESSION "gm6020_3axis.toml: no \\[imu\\] table: gimbal-fw takes the camera IMU from the bus")
     # The system's python3 (the Debian package python3-can belongs to it), as the UML guest's PATH finds it.
     find_program(GIMBAL_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin /bin NO_DEFAULT_PATH)
     if(GIMBAL_SYSTEM_PYTHON3)

@@ -195,6 +195,37 @@ TEST(BaseMotion, TwistAndTwistDotAreDerivatives) {
   EXPECT_NEAR(s.motion.pose.R.determinant(), 1.0, 1e-14);
 }
 
+// The tones sampled on the plant's RK4 half-step grid (8 kHz plant: 62.5 us) for 10 s are
+// turned step by step; the same tones evaluated directly at every 97th time (a copy with no
+// history) agree to 1e-11 of the amplitude sum: x, its rate and its acceleration.
+TEST(BaseMotion, TonesTurnedStepByStepEqualTheDirectSum) {
+  Rng rng(41);
+  ToneSum fresh;
+  fresh.generate(rng, 24, 80, 200, 0.03, 1);
+  ToneSum seq = fresh;
+  double ax = 0, axd = 0, axdd = 0;
+  for (int k = 0; k < fresh.count; ++k) {
+    const auto i = std::size_t(k);
+    ax += fresh.amp[i];
+    axd += fresh.amp[i] * fresh.omega[i];
+    axdd += fresh.amp[i] * fresh.omega[i] * fresh.omega[i];
+  }
+  double worst = 0;
+  for (std::int64_t k = 0; k <= 160'000; ++k) {
+    const double t = double(k * 62'500) * 1e-9;
+    const Signal a = seq.at(t);
+    if (k % 97 != 0) continue;
+    ToneSum direct = fresh;
+    const Signal b = direct.at(t);
+    worst = std::max({worst, std::abs(a.x - b.x) / ax, std::abs(a.xd - b.xd) / axd, std::abs(a.xdd - b.xdd) / axdd});
+  }
+  std::printf("tones turned vs direct over 10 s: worst %.3g of the amplitude sum\n", worst);
+  EXPECT_LT(worst, 1e-11);
+  // Going back in time, or jumping, evaluates directly.
+  ToneSum direct = fresh;
+  EXPECT_EQ(seq.at(0.5).x, direct.at(0.5).x);
+}
+
 // The float generator evaluates in double and rounds once: within a few float ulps of the
 // double result, also at t = 100 s (no phase loss from float time).
 TEST(BaseMotion, FloatMatchesDoubleForLongTimes) {

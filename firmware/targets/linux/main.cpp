@@ -75,8 +75,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!trigger.empty()) config.runtime.trigger = trigger;
-  if (config.runtime.trigger == "imu" && !config.imu.enabled) {
-    std::cerr << "gimbal-fw: --trigger imu needs an [imu] table in " << config_path << "\n";
+  if (!config.imu.enabled) {
+    // On Linux the loop's only IMU is a DroneCAN RawIMU on the bus: without one the estimator
+    // never calibrates and the loop would stay inactive, silently.
+    std::cerr << "gimbal-fw: " << config_path << ": no [imu] table: gimbal-fw takes the camera IMU from the bus "
+                 "(a DroneCAN RawIMU node); an IMU on a controller board needs an MCU port (docs/bring-up.md)\n";
     return 2;
   }
   if (!iface.empty()) {
