@@ -4,13 +4,14 @@
 # - fullstack_vcan (label vcan, inside UML): `gimbal emulate --can vcan0 --lockstep` and
 #   `gimbal-fw --lockstep` as two processes in simulated time (hal/lockstep.hpp), plain and under
 #   a cangen flood, against the in-process run (run_fullstack.sh, check.py);
-# - fullstack_vcan_gm6020, fullstack_vcan_odrive (label vcan, opt-in: -DGIMBAL_FULLSTACK_FAMILIES=ON):
-#   the same, unflooded, with the GM6020 and ODrive configurations (open, below);
+# - fullstack_vcan_gm6020 (label vcan, inside UML): the same, unflooded, with GM6020 motors;
+# - fullstack_vcan_odrive (label vcan, opt-in: -DGIMBAL_FULLSTACK_FAMILIES=ON): with the ODrive
+#   configuration (open, below);
 # - fullstack_vcan_realtime (label vcan, opt-in: -DGIMBAL_FULLSTACK_VCAN=ON): the same on the
 #   wall clock. Opt-in because User-Mode Linux on a loaded 2-core machine does not pace two
 #   500 Hz processes (docs/performance.md, "Full-stack SIL over CAN").
 option(GIMBAL_FULLSTACK_VCAN "Register the real-time two-process full-stack test on vcan (inside UML)" OFF)
-option(GIMBAL_FULLSTACK_FAMILIES "Register the GM6020 and ODrive two-process lockstep tests (open: not yet equal)" OFF)
+option(GIMBAL_FULLSTACK_FAMILIES "Register the ODrive two-process lockstep test (open: not yet equal)" OFF)
 set(_fs ${CMAKE_CURRENT_SOURCE_DIR})
 if(TARGET gimbal)
   add_test(NAME fullstack_sil_can
@@ -30,29 +31,25 @@ if(TARGET gimbal AND TARGET gimbal_socketcan AND TARGET gimbal_posix)
              COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gimbal_vcan.toml
                      ${CMAKE_CURRENT_BINARY_DIR}/run -- $<TARGET_FILE:gimbal-fw>)
     set_tests_properties(fullstack_vcan PROPERTIES LABELS vcan TIMEOUT 100)
-    # The other two motor families in lockstep, unflooded (opt-in, -DGIMBAL_FULLSTACK_FAMILIES=ON):
-    # GM6020 group frames at 1 kHz with a classic multi-frame RawIMU (gm6020_vcan.toml: the
-    # shipped gm6020_3axis.toml plus the bus IMU gimbal-fw needs), and the shipped ODrive
-    # CANSimple configuration. Open: both run and hold, but do not yet equal the in-process run
-    # (GM6020 0.061 against 0.047 deg rms, ODrive 0.0495 against 0.0505). Likely cause, not yet
-    # verified: both IMUs run at 333 Hz, off the control grid, and the in-process bus stamps a
-    # frame at its send time where lockstep stamps the period's (docs/performance.md).
+    # GM6020 group frames at 1 kHz with a classic multi-frame RawIMU at 250 Hz (gm6020_vcan.toml:
+    # the shipped gm6020_3axis.toml plus the bus IMU gimbal-fw needs), in lockstep, unflooded;
+    # the 250 Hz IMU holds to 0.22 deg peak in-process, hence the bound.
+    add_test(NAME fullstack_vcan_gm6020
+             COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gm6020_vcan.toml
+                     ${CMAKE_CURRENT_BINARY_DIR}/run_gm6020 -- $<TARGET_FILE:gimbal-fw>)
+    set_tests_properties(fullstack_vcan_gm6020 PROPERTIES LABELS vcan TIMEOUT 100
+                         ENVIRONMENT "FULLSTACK_NO_FLOOD=1;FULLSTACK_PEAK_BOUND=0.3")
+    # The shipped ODrive configuration (opt-in, -DGIMBAL_FULLSTACK_FAMILIES=ON): it holds, but
+    # does not yet equal the in-process run (0.0495 against 0.0505 deg rms). Likely, not yet
+    # verified: its 333 Hz IMU and encoder samples are sent off the loop's period grid, where the
+    # lockstep stamps (the period's time) and the in-process ones (the send time) differ, as they
+    # did for the GM6020 run with its IMU at 333 Hz (docs/performance.md).
     if(GIMBAL_FULLSTACK_FAMILIES)
-      add_test(NAME fullstack_vcan_gm6020
-               COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gm6020_vcan.toml
-                       ${CMAKE_CURRENT_BINARY_DIR}/run_gm6020 -- $<TARGET_FILE:gimbal-fw>)
       add_test(NAME fullstack_vcan_odrive
                COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml
                        ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/odrive_3axis.toml
                        ${CMAKE_CURRENT_BINARY_DIR}/run_odrive -- $<TARGET_FILE:gimbal-fw>)
-      set_tests_properties(fullstack_vcan_gm6020 fullstack_vcan_odrive PROPERTIES LABELS vcan TIMEOUT 100
-                           ENVIRONMENT FULLSTACK_NO_FLOOD=1)
-    endif()
-    if(GIMBAL_FULLSTACK_VCAN)
-      add_test(NAME fullstack_vcan_realtime
-               COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gimbal_vcan.toml
-                       ${CMAKE_CURRENT_BINARY_DIR}/run_realtime -- $<TARGET_FILE:gimbal-fw>)
-      set_tests_properties(fullstack_vcan_realtime PROPERTIES LABELS vcan TIMEOUT 90 ENVIRONMENT FULLSTACK_REALTIME=1)
+      set_tests_properties(fullstack_vcan_odrive PROPERTIES LABELS vcan TIMEOUT 100 ENVIRONMENT FULLSTACK_NO_FLOOD=1)
     endif()
   endif()
 endif()

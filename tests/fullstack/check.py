@@ -18,7 +18,9 @@ import sys
 # Tolerances [deg], from the measurements in docs/performance.md ("Full-stack SIL over CAN"):
 RMS_TOL = 0.010   # |rms(vcan) - rms(in-process)|
 MAX_TOL = 0.030   # |max(vcan) - max(in-process)|
-PEAK_BOUND = 0.2  # hover_short.toml expect.peak_error_deg, clean and flooded (in-process: 0.09)
+# hover_short.toml expect.peak_error_deg, clean and flooded (in-process: 0.09); FULLSTACK_PEAK_BOUND
+# overrides it for a configuration with a slower IMU.
+PEAK_BOUND = float(os.environ.get("FULLSTACK_PEAK_BOUND", "0.2"))
 RATE_TOL = 0.01   # ticks within 1 % of duration x rate
 LOCKSTEP_TOL = 1e-6  # [deg] lockstep vs in-process, rms and max
 
