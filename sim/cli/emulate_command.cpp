@@ -117,15 +117,17 @@ namespace {
 using Plant = sim::PlantSimulation<double, 3>;
 using Emu = sim::emulated::EmulatedGimbal<double, 3>;
 
-/// The plant-truth score of `gimbal emulate` (and the CAN SIL's can.hold_error_deg): at plant
-/// times start_s + k period_s before end_ns (the control ticks the CAN SIL scores), the angle
-/// between the camera's true world orientation and the one it had at start_s (lock mode holds
-/// that orientation).
+/// The plant-truth score of `gimbal emulate` (and the CAN SIL's can.hold_error_deg): at the
+/// control ticks the CAN SIL scores, k period_ns for round(start_s x rate) <= k <
+/// round(end_s x rate) with period_ns = round(1e9 / rate) (at 333 Hz the tick at 2.999999997 s
+/// is the first of a 3 s start), the angle between the camera's true world orientation and the
+/// one it had at the first (lock mode holds that orientation).
 class HoldScore {
  public:
-  HoldScore(double start_s, double period_s, hal::TimeNs end_ns)
-      : start_ns_(hal::TimeNs(std::llround(start_s * 1e9))), period_ns_(std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(period_s * 1e9)))),
-        end_ns_(end_ns), next_ns_(start_ns_) {}
+  HoldScore(double start_s, double end_s, double rate_hz)
+      : period_ns_(std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(1e9 / rate_hz)))),
+        end_ns_(hal::TimeNs(std::llround(end_s * rate_hz)) * period_ns_),
+        next_ns_(hal::TimeNs(std::llround(start_s * rate_hz)) * period_ns_) {}
   /// After every plant step: one sample per scoring instant passed (the current state).
   void sample(const Plant& plant) {
     const hal::TimeNs t = plant.now_ns();
@@ -148,7 +150,7 @@ class HoldScore {
   }
 
  private:
-  hal::TimeNs start_ns_, period_ns_, end_ns_, next_ns_;
+  hal::TimeNs period_ns_, end_ns_, next_ns_;
   bool started_ = false;
   Mat3<double> R0_ = Mat3<double>::Identity();
   std::vector<double> errors_;
@@ -221,7 +223,8 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
                        {"stale_syncs", info.stale_syncs},
                        {"frames_held", info.port.held},
                        {"frames_dropped", info.port.dropped},
-                       {"bad_syncs", info.port.bad_syncs}};
+                       {"bad_syncs", info.port.bad_syncs},
+                       {"stamps_sent", info.port.stamps_sent}};
     if (info.realtime)
       j["timer"] = {{"missed_deadlines", info.missed_deadlines},
                     {"lateness_p99_us", info.lateness_p99_us},
@@ -265,10 +268,12 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
 /// frames of tick t are taken, the plant goes to t + reply (the MIT replies leave), then to
 /// t + dt (RawIMU), and sync(t + dt) asks for the next tick. An unanswered sync is sent again
 /// every 100 ms (the firmware may not be up yet); sync(-1) tells the firmware the run is over.
+/// The devices' frames go out behind stamp frames with their plant send times.
 int run_lockstep(const EmulateOptions& o, const sil::Scenario& sc, const Config& config, const std::string& config_name,
                  Plant& plant, hal::CanBus& bus, const sim::emulated::GimbalOptions<double>& go, hal::TimeNs end,
                  double control_hz, HoldScore& score, RunInfo& info, std::ostream& out, std::ostream& err) {
   auto port = std::make_unique<hal::lockstep::Port<4096>>(bus, hal::lockstep::kFirmwareSyncId, hal::lockstep::kEmulatorSyncId);
+  port->stamp_sends(&plant.clock());  // each frame carries its send time, as on the in-process loopback
   Emu emu(config, plant, *port, go);
   info.lockstep = true;
   const auto dt = hal::TimeNs(std::llround(1e9 / control_hz));
@@ -395,7 +400,7 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
   const double step_ms = o.step_ms > 0 ? o.step_ms : (loopback ? 0.125 : 0.25);
   const auto step = std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(step_ms * 1e6)));
   const double control_hz = config.control_rate_hz > 0 ? config.control_rate_hz : sc.control_hz;
-  HoldScore score(sc.startup, 1.0 / control_hz, end);
+  HoldScore score(sc.startup, seconds, control_hz);
   RunInfo info;
   info.step_ms = step_ms;
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+
 namespace gimbal::hal {
 namespace {
 
@@ -165,6 +167,77 @@ TEST(LockstepPort, ExchangeDeliversEachTicksFramesInItsPeriod) {
   }
   EXPECT_EQ(fw.port_counters().syncs_received, 5u);
   EXPECT_EQ(emu.port_counters().syncs_received, 5u);
+}
+
+// The emulator's devices send between two syncs at their own times (a reply 100 us after the
+// tick, a 333 Hz IMU sample at 3.003 ms): with stamp_sends the firmware sees those times, as
+// on the in-process loopback, not the releasing sync's.
+TEST(LockstepPort, StampedSendsCarryTheirSendTimesAcross) {
+  StillClock wire;  // the loopback's own stamps: never what the firmware should see
+  wire.t = 123;
+  Net net(&wire);
+  StillClock plant;
+  lockstep::Port<16> emu(*net.attach(), lockstep::kFirmwareSyncId, lockstep::kEmulatorSyncId);
+  lockstep::Port<16> fw(*net.attach(), lockstep::kEmulatorSyncId, lockstep::kFirmwareSyncId);
+  emu.stamp_sends(&plant);
+  plant.t = 1'100'000;
+  ASSERT_EQ(emu.send(data_frame(0x11, 1)), BusStatus::ok);
+  ASSERT_EQ(emu.send(data_frame(0x12, 2)), BusStatus::ok);  // same time: no second stamp
+  plant.t = 3'003'003;
+  ASSERT_EQ(emu.send(data_frame(0x13, 3)), BusStatus::ok);
+  ASSERT_EQ(emu.send_sync(4'000'000), BusStatus::ok);
+  EXPECT_EQ(emu.port_counters().stamps_sent, 2u);
+
+  TimeNs t = 0;
+  for (;;) {
+    const lockstep::Pumped p = fw.pump(0, t);
+    if (p != lockstep::Pumped::frame) {
+      ASSERT_EQ(p, lockstep::Pumped::sync);
+      break;
+    }
+  }
+  EXPECT_EQ(t, 4'000'000);
+  EXPECT_EQ(fw.port_counters().stamps_received, 2u);
+  EXPECT_EQ(fw.port_counters().held, 3u);  // the stamps are not handed on
+  fw.release(t);
+  ReceivedFrame rf;
+  const std::pair<std::uint32_t, TimeNs> want[] = {{0x11, 1'100'000}, {0x12, 1'100'000}, {0x13, 3'003'003}};
+  for (const auto& [id, ts] : want) {
+    ASSERT_EQ(fw.receive(rf, 0), BusStatus::ok);
+    EXPECT_EQ(rf.frame.id, id);
+    EXPECT_EQ(rf.timestamp_ns, ts);
+  }
+  EXPECT_EQ(fw.receive(rf, 0), BusStatus::timeout);
+}
+
+// A stamp never lets a frame claim a time after the sync that releases it, and a malformed
+// stamp is counted, not taken.
+TEST(LockstepPort, StampsAreClampedToTheReleaseAndMalformedOnesCounted) {
+  StillClock wire;
+  Net net(&wire);
+  auto* peer = net.attach();
+  lockstep::Port<8> fw(*net.attach(), lockstep::kEmulatorSyncId, lockstep::kFirmwareSyncId);
+  const std::uint32_t stamp = lockstep::stamp_id(lockstep::kEmulatorSyncId);
+  EXPECT_EQ(stamp, 0x1FFFFEFEu);
+  EXPECT_NE(stamp, lockstep::stamp_id(lockstep::kFirmwareSyncId));
+  CanFrame bad = lockstep::sync_frame(stamp, 1'000);
+  bad.len = 3;
+  peer->send(bad);
+  peer->send(data_frame(0x21, 1));                          // no stamp yet: the sync's time
+  peer->send(lockstep::sync_frame(stamp, 9'000'000));       // later than the release
+  peer->send(data_frame(0x22, 2));
+  TimeNs t = 0;
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(fw.pump(0, t), lockstep::Pumped::frame) << i;
+  EXPECT_EQ(fw.port_counters().bad_syncs, 1u);
+  EXPECT_EQ(fw.port_counters().stamps_received, 1u);
+  fw.release(5'000'000);
+  ReceivedFrame rf;
+  ASSERT_EQ(fw.receive(rf, 0), BusStatus::ok);
+  EXPECT_EQ(rf.frame.id, 0x21u);
+  EXPECT_EQ(rf.timestamp_ns, 5'000'000);
+  ASSERT_EQ(fw.receive(rf, 0), BusStatus::ok);
+  EXPECT_EQ(rf.frame.id, 0x22u);
+  EXPECT_EQ(rf.timestamp_ns, 5'000'000);
 }
 
 }  // namespace

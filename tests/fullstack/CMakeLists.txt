@@ -4,14 +4,14 @@
 # - fullstack_vcan (label vcan, inside UML): `gimbal emulate --can vcan0 --lockstep` and
 #   `gimbal-fw --lockstep` as two processes in simulated time (hal/lockstep.hpp), plain and under
 #   a cangen flood, against the in-process run (run_fullstack.sh, check.py);
-# - fullstack_vcan_gm6020 (label vcan, inside UML): the same, unflooded, with GM6020 motors;
-# - fullstack_vcan_odrive (label vcan, opt-in: -DGIMBAL_FULLSTACK_FAMILIES=ON): with the ODrive
-#   configuration (open, below);
+# - fullstack_vcan_gm6020 (label vcan, inside UML): the same, unflooded, with GM6020 motors and
+#   an IMU off the control grid (the lockstep stamps);
+# - fullstack_vcan_odrive (label vcan, inside UML): the same with the shipped ODrive
+#   configuration (a 333 Hz loop: its ticks off the millisecond grid);
 # - fullstack_vcan_realtime (label vcan, opt-in: -DGIMBAL_FULLSTACK_VCAN=ON): the same on the
 #   wall clock. Opt-in because User-Mode Linux on a loaded 2-core machine does not pace two
 #   500 Hz processes (docs/performance.md, "Full-stack SIL over CAN").
 option(GIMBAL_FULLSTACK_VCAN "Register the real-time two-process full-stack test on vcan (inside UML)" OFF)
-option(GIMBAL_FULLSTACK_FAMILIES "Register the ODrive two-process lockstep test (open: not yet equal)" OFF)
 set(_fs ${CMAKE_CURRENT_SOURCE_DIR})
 if(TARGET gimbal)
   add_test(NAME fullstack_sil_can
@@ -31,25 +31,17 @@ if(TARGET gimbal AND TARGET gimbal_socketcan AND TARGET gimbal_posix)
              COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gimbal_vcan.toml
                      ${CMAKE_CURRENT_BINARY_DIR}/run -- $<TARGET_FILE:gimbal-fw>)
     set_tests_properties(fullstack_vcan PROPERTIES LABELS vcan TIMEOUT 100)
-    # GM6020 group frames at 1 kHz with a classic multi-frame RawIMU at 250 Hz (gm6020_vcan.toml:
-    # the shipped gm6020_3axis.toml plus the bus IMU gimbal-fw needs), in lockstep, unflooded;
-    # the 250 Hz IMU holds to 0.22 deg peak in-process, hence the bound.
+    # GM6020 group frames at 1 kHz with a classic multi-frame RawIMU at 333 Hz (gm6020_vcan.toml:
+    # the shipped gm6020_3axis.toml plus the bus IMU gimbal-fw needs), in lockstep, unflooded.
     add_test(NAME fullstack_vcan_gm6020
              COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml ${_fs}/gm6020_vcan.toml
                      ${CMAKE_CURRENT_BINARY_DIR}/run_gm6020 -- $<TARGET_FILE:gimbal-fw>)
-    set_tests_properties(fullstack_vcan_gm6020 PROPERTIES LABELS vcan TIMEOUT 100
-                         ENVIRONMENT "FULLSTACK_NO_FLOOD=1;FULLSTACK_PEAK_BOUND=0.3")
-    # The shipped ODrive configuration (opt-in, -DGIMBAL_FULLSTACK_FAMILIES=ON): it holds, but
-    # does not yet equal the in-process run (0.0495 against 0.0505 deg rms). Likely, not yet
-    # verified: its 333 Hz IMU and encoder samples are sent off the loop's period grid, where the
-    # lockstep stamps (the period's time) and the in-process ones (the send time) differ, as they
-    # did for the GM6020 run with its IMU at 333 Hz (docs/performance.md).
-    if(GIMBAL_FULLSTACK_FAMILIES)
-      add_test(NAME fullstack_vcan_odrive
-               COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml
-                       ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/odrive_3axis.toml
-                       ${CMAKE_CURRENT_BINARY_DIR}/run_odrive -- $<TARGET_FILE:gimbal-fw>)
-      set_tests_properties(fullstack_vcan_odrive PROPERTIES LABELS vcan TIMEOUT 100 ENVIRONMENT FULLSTACK_NO_FLOOD=1)
-    endif()
+    set_tests_properties(fullstack_vcan_gm6020 PROPERTIES LABELS vcan TIMEOUT 100 ENVIRONMENT FULLSTACK_NO_FLOOD=1)
+    # The shipped ODrive configuration: a 333 Hz loop and IMU, torque mode, encoder estimates.
+    add_test(NAME fullstack_vcan_odrive
+             COMMAND ${_fs}/run_fullstack.sh $<TARGET_FILE:gimbal> ${_fs}/hover_short.toml
+                     ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/odrive_3axis.toml
+                     ${CMAKE_CURRENT_BINARY_DIR}/run_odrive -- $<TARGET_FILE:gimbal-fw>)
+    set_tests_properties(fullstack_vcan_odrive PROPERTIES LABELS vcan TIMEOUT 100 ENVIRONMENT FULLSTACK_NO_FLOOD=1)
   endif()
 endif()

@@ -368,7 +368,8 @@ nlohmann::json summary_object(const Runtime& rt, const LoopStats& stats, const h
                      {"repeated_syncs", stats.repeated_syncs},
                      {"frames_held", stats.port.held},
                      {"frames_dropped", stats.port.dropped},
-                     {"bad_syncs", stats.port.bad_syncs}};
+                     {"bad_syncs", stats.port.bad_syncs},
+                     {"stamps_received", stats.port.stamps_received}};
   j["imu_to_torque_latency"] = histogram_json(rt.latency());
   nlohmann::json ev = nlohmann::json::array();
   for (std::size_t i = 0; i < rt.event_count(); ++i) {
