@@ -122,7 +122,7 @@ template <typename S, int N> class Controller {
     if (in.imu_new && cause != FaultReason::non_finite_input) {
       // Aided, the estimator records the IMU's specific force less the lever-arm acceleration (known
       // now, from this loop's own base estimate), i.e. the vehicle origin's, for aid() to compare.
-      estimator_.update(in.imu, aiding ? Vec3<S>(estimator_.orientation().transpose() * lever_acceleration())
+      estimator_.update(in.imu, aiding ? Vec3<S>(estimator_.orientation().transpose() * base_.lever_acceleration())
                                        : Vec3<S>::Zero());
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
@@ -139,9 +139,8 @@ template <typename S, int N> class Controller {
     out_.estimator_ready = estimator_.ready();
     forward_kinematics<S, N>(model_, data_, q_);
     body_jacobian<S, N>(model_, data_);
-    const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
-    base_.template update<N>(data_.tool, J, qd_, estimator_.orientation(), estimator_.rate(), accel_,
-                             vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
+    base_.update(data_.tool, data_.body_jacobian, qd_, estimator_.orientation(), estimator_.rate(), accel_,
+                 vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
     // The autopilot's attitude, when it sends one, defines the world's heading: aligned at once
     // before the first activation, then followed slowly (the gyro holds yaw in between).
     if (vehicle != nullptr && estimator_.ready() && vehicle->quaternion_wxyz.allFinite() &&
@@ -220,7 +219,7 @@ template <typename S, int N> class Controller {
   hal::Lifecycle state() const { return state_; }
   FaultReason reason() const { return reason_; }
   const AttitudeEstimator<S>& estimator() const { return estimator_; }
-  const BaseEstimator<S>& base_estimator() const { return base_; }
+  const BaseEstimator<S, N>& base_estimator() const { return base_; }
   const RateController<S, N>& rate_controller() const { return rate_; }
   const SetpointGenerator<S>& setpoint() const { return setpoint_; }
   const Model<S, N>& model() const { return model_; }
@@ -242,16 +241,6 @@ template <typename S, int N> class Controller {
     reason_ = FaultReason::none;
     clear_since_ = -1;
     state_ = hal::Lifecycle::active;
-  }
-
-  // The rigid lever arm's acceleration of the tool origin relative to the vehicle origin in the
-  // world, alpha x r + w x (w x r), from the previous tick's base estimate.
-  Vec3<S> lever_acceleration() const {
-    const BaseMotion<S>& b = base_.motion();
-    const Mat3<S>& R0 = b.pose.R;
-    const Vec3<S> r = R0 * data_.tool.p;
-    const Vec3<S> w = R0 * b.twist.template head<3>(), al = R0 * b.twist_dot.template head<3>();
-    return al.cross(r) + w.cross(w.cross(r));
   }
 
   void enter_fault(FaultReason r, hal::TimeNs now) {
@@ -293,7 +282,7 @@ template <typename S, int N> class Controller {
   Model<S, N> model_{};
   Data<S, N> data_{};
   AttitudeEstimator<S> estimator_{};
-  BaseEstimator<S> base_{};
+  BaseEstimator<S, N> base_{};
   SetpointGenerator<S> setpoint_{};
   PoseController<S> pose_{};
   RateController<S, N> rate_{};

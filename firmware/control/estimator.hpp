@@ -288,14 +288,44 @@ template <typename S> class AttitudeEstimator {
   bool have_record_ = false;
 };
 
+/// The lever arm's acceleration: the tool origin's acceleration relative to the base origin, in
+/// the world, d^2/dt^2 (R_0 p_{0t}(q)), the joints' motion included. From the tool's body twist
+/// with the base origin held still, V_t = Ad_{g_0t}^-1 V_0 + J qd (eq 7, V_0 = (w_0, 0)), and its
+/// derivative V_t-dot = Ad^-1 V_0-dot + ad_{Ad^-1 V_0} J qd + J qdd + J-dot qd, as
+/// R_0 R_0t (v_t-dot + w_t x v_t). J: the body Jacobian (6 x N, eq 8); w_0, w_0_dot: the base's
+/// body rate and its derivative in {0}. A camera held still by a yaw joint that turns against
+/// the vehicle's yaw has none: the vehicle-fixed w_0 x (w_0 x r) of a rigid arm is cancelled by
+/// the joint's motion.
+template <typename S, int N>
+inline Vec3<S> lever_arm_acceleration(const Mat3<S>& R0, const SE3<S>& g0t, const Mat6N<S, N>& J, const VecN<S, N>& qd,
+                                      const VecN<S, N>& qdd, const Vec3<S>& w0, const Vec3<S>& w0_dot) {
+  const Mat3<S>& R = g0t.R;
+  // The base's twist and its derivative seen in {t} (the base origin still).
+  const Vec3<S> wb = mul_transpose<S>(R, w0);
+  const Vec3<S> vb = mul_transpose<S>(R, cross<S>(w0, g0t.p)), vbd = mul_transpose<S>(R, cross<S>(w0_dot, g0t.p));
+  // J qd, J qdd and J-dot qd = sum_i -ad_{V_>i} J_i qd_i (kinematics.hpp, body_jacobian_derivative).
+  // Only the linear rows are needed: (J qd)_v, (J qdd)_v and (J-dot qd)_v.
+  Vec3<S> wr = Vec3<S>::Zero(), vr = Vec3<S>::Zero(), br = Vec3<S>::Zero(), dv = Vec3<S>::Zero();
+  for (int i = N - 1; i >= 0; --i) {
+    const Vec3<S> ji = J.col(i).template head<3>(), li = J.col(i).template tail<3>();
+    dv += qd(i) * (cross<S>(ji, vr) + cross<S>(li, wr));  // the linear rows of -ad_{(wr, vr)} (ji, li) qd_i
+    wr += qd(i) * ji;
+    vr += qd(i) * li;
+    br += qdd(i) * li;
+  }
+  const Vec3<S> w = wb + wr, v = vb + vr;
+  // the linear rows of ad_{(wb, vb)} (wr, vr): vb x wr + wb x vr
+  const Vec3<S> v_dot = vbd + cross<S>(vb, wr) + cross<S>(wb, vr) + br + dv;
+  return mul<S>(R0, mul<S>(R, Vec3<S>(v_dot + cross<S>(w, v))));
+}
+
 /// The base (vehicle) motion the dynamics need, from the tool estimate and the joints:
 ///   R_0 = R_t R_{0t}(q)^T (eq 100),
 ///   omega_0 = R_{0t} (omega_t - J_omega qd) (eq 102 solved for the base rate),
-///   omega_0-dot by a second-order filtered differentiator,
-///   a_0 (world) = R_t f + g - (alpha_0 x r + omega_0 x (omega_0 x r)) low-passed, with r the tool
-///   origin seen from the base origin (the joints' own motion is neglected in the lever arm),
+///   omega_0-dot and qdd by second-order filtered differentiators (the same filter),
+///   a_0 (world) = R_t f + g - lever_arm_acceleration low-passed,
 /// or the autopilot's attitude, rate and acceleration where it supplies them.
-template <typename S> class BaseEstimator {
+template <typename S, int N> class BaseEstimator {
  public:
   void configure(const EstimatorConfig<S>& c, S rate_hz) {
     const S two_pi = S(6.283185307179586);
@@ -310,34 +340,41 @@ template <typename S> class BaseEstimator {
     w_f_.setZero();
     w_dot_.setZero();
     accel_.setZero();
+    lever_.setZero();
+    qd_f_.setZero();
+    qdd_.setZero();
     motion_ = BaseMotion<S>{};
   }
 
-  /// tool: g_{0,t}(q) and J_omega, qd, the tool estimate, the raw accelerometer reading.
-  template <int N>
-  void update(const SE3<S>& g0t, const Mat3N<S, N>& J_omega, const VecN<S, N>& qd, const Mat3<S>& R_t,
+  /// tool: g_{0,t}(q) and its body Jacobian J (6 x N), qd, the tool estimate, the raw
+  /// accelerometer reading.
+  void update(const SE3<S>& g0t, const Mat6N<S, N>& J, const VecN<S, N>& qd, const Mat3<S>& R_t,
               const Vec3<S>& w_t, const Vec3<S>& specific_force, const hal::VehicleState<S>* vehicle) {
     Mat3<S> R0 = mul_by_transpose<S>(R_t, g0t.R);
-    Vec3<S> w0 = mul<S>(g0t.R, Vec3<S>(w_t - J_omega * qd));
+    Vec3<S> w0 = mul<S>(g0t.R, Vec3<S>(w_t - J.template topRows<3>() * qd));
     if (vehicle != nullptr && vehicle->has_rate) w0 = vehicle->rate;
     if (!initialised_) {
       w_f_ = w0;
       w_dot_.setZero();
+      qd_f_ = qd;
+      qdd_.setZero();
       initialised_ = true;
     }
     // State-variable filter: x1' = x2, x2' = wf^2 (u - x1) - 2 zeta wf x2 (semi-implicit Euler).
     const S z = S(0.8);
     w_dot_ += dt_ * (wf_ * wf_ * (w0 - w_f_) - S(2) * z * wf_ * w_dot_);
     w_f_ += dt_ * w_dot_;
+    // The same filter on the joint rates: qdd lags as omega_0-dot does.
+    qdd_ += dt_ * (wf_ * wf_ * (qd - qd_f_) - S(2) * z * wf_ * qdd_);
+    qd_f_ += dt_ * qdd_;
+    lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd, qdd_, w0, w_dot_);
     Vec3<S> a0;
     if (vehicle != nullptr && vehicle->has_acceleration) {
       a0 = vehicle->acceleration;
       accel_ = a0;
     } else {
-      const Vec3<S> r = mul<S>(R0, g0t.p);  // tool origin from the base origin, world
-      const Vec3<S> wr = mul<S>(R0, w0), ar = mul<S>(R0, w_dot_);
       const Vec3<S> g(S(0), S(0), -gravity_);
-      a0 = mul<S>(R_t, specific_force) + g - (cross<S>(ar, r) + cross<S>(wr, cross<S>(wr, r)));
+      a0 = mul<S>(R_t, specific_force) + g - lever_;
       const S k = af_ * dt_ / (S(1) + af_ * dt_);
       accel_ += k * (a0 - accel_);
     }
@@ -352,11 +389,14 @@ template <typename S> class BaseEstimator {
   const BaseMotion<S>& motion() const { return motion_; }
   const Vec3<S>& angular_acceleration() const { return w_dot_; }
   const Vec3<S>& acceleration_world() const { return accel_; }
+  /// The lever arm's acceleration of the last update (lever_arm_acceleration), world frame.
+  const Vec3<S>& lever_acceleration() const { return lever_; }
 
  private:
   S wf_ = S(0), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81);
   bool initialised_ = false;
-  Vec3<S> w_f_ = Vec3<S>::Zero(), w_dot_ = Vec3<S>::Zero(), accel_ = Vec3<S>::Zero();
+  Vec3<S> w_f_ = Vec3<S>::Zero(), w_dot_ = Vec3<S>::Zero(), accel_ = Vec3<S>::Zero(), lever_ = Vec3<S>::Zero();
+  VecN<S, N> qd_f_ = VecN<S, N>::Zero(), qdd_ = VecN<S, N>::Zero();  // the joint-rate differentiator
   BaseMotion<S> motion_{};
 };
 

@@ -329,7 +329,7 @@ TYPED_TEST(EstimatorTest, BaseRateFromToolRateAndJoints) {
   Rng rng(17);
   const Model<S, 3> m = test::random_model<3>(rng).template cast<S>();
   Data<S, 3> d;
-  BaseEstimator<S> base;
+  BaseEstimator<S, 3> base;
   base.configure(EstimatorConfig<S>{}, S(1000));
   for (int trial = 0; trial < 20; ++trial) {
     const VecN<S, 3> q = rng.vec<3>(-3, 3).template cast<S>(), qd = rng.vec<3>(-2, 2).template cast<S>();
@@ -342,11 +342,80 @@ TYPED_TEST(EstimatorTest, BaseRateFromToolRateAndJoints) {
     const Mat3<S> R0 = rng.rotation().template cast<S>();
     const Mat3<S> Rt = R0 * d.tool.R;
     base.reset();
-    base.template update<3>(d.tool, Mat3N<S, 3>(d.body_jacobian.template topRows<3>()), qd, Rt, wt,
-                            Vec3<S>(Rt.transpose() * Vec3<S>(S(0), S(0), S(9.81))), nullptr);
+    base.update(d.tool, d.body_jacobian, qd, Rt, wt, Vec3<S>(Rt.transpose() * Vec3<S>(S(0), S(0), S(9.81))), nullptr);
     EXPECT_LT((base.motion().twist.template head<3>() - w0).norm(), S(pick<S>(1e-5, 1e-13)));
     EXPECT_LT((base.motion().pose.R - R0).cwiseAbs().maxCoeff(), S(pick<S>(1e-5, 1e-13)));
   }
+}
+
+// The lever arm's acceleration d^2/dt^2 (R_0(t) p_0t(q(t))) against central differences of that
+// very expression (double), on random chains with joint offsets, a base turning about two axes
+// at once and every joint moving and accelerating: the joints' motion, the base's and their
+// cross terms all enter.
+TYPED_TEST(EstimatorTest, LeverArmAccelerationIsTheSecondDerivativeOfTheToolOffset) {
+  using S = TypeParam;
+  Rng rng(23);
+  const double h = 1e-4;
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Model<double, 3> md = test::random_model<3>(rng);
+    const Model<S, 3> ms = md.template cast<S>();
+    const VecN<double, 3> q0 = rng.vec<3>(-3, 3), qd0 = rng.vec<3>(-3, 3), qdd0 = rng.vec<3>(-20, 20);
+    const Mat3<double> Ra = rng.rotation();
+    const Vec3<double> u1 = rng.vec3(-2, 2), u2 = rng.vec3(-2, 2), a1 = rng.vec3(-10, 10);
+    // R_0(t) = Ra Exp(u1 t + a1 t^2 / 2) Exp(u2 t)
+    auto R0 = [&](double t) {
+      return Mat3<double>(Ra * so3::exp<double>(Vec3<double>(u1 * t + 0.5 * a1 * t * t)) * so3::exp<double>(Vec3<double>(u2 * t)));
+    };
+    auto q = [&](double t) { return VecN<double, 3>(q0 + qd0 * t + 0.5 * qdd0 * t * t); };
+    auto r = [&](double t) {
+      Data<double, 3> d;
+      forward_kinematics<double, 3>(md, d, q(t));
+      return Vec3<double>(R0(t) * d.tool.p);
+    };
+    auto w_body = [&](double t) {  // vee(R_0^T R_0-dot), central differences
+      const Mat3<double> W = R0(t).transpose() * (R0(t + h) - R0(t - h)) / (2 * h);
+      return Vec3<double>(0.5 * (W(2, 1) - W(1, 2)), 0.5 * (W(0, 2) - W(2, 0)), 0.5 * (W(1, 0) - W(0, 1)));
+    };
+    const Vec3<double> want = (r(h) - 2 * r(0) + r(-h)) / (h * h);
+    const Vec3<double> w0 = w_body(0), w0d = (w_body(h) - w_body(-h)) / (2 * h);
+    Data<S, 3> d;
+    forward_kinematics<S, 3>(ms, d, q0.template cast<S>());
+    body_jacobian<S, 3>(ms, d);
+    const Vec3<S> got = lever_arm_acceleration<S, 3>(R0(0).template cast<S>(), d.tool, d.body_jacobian,
+                                                     qd0.template cast<S>(), qdd0.template cast<S>(),
+                                                     w0.template cast<S>(), w0d.template cast<S>());
+    const double err = (got.template cast<double>() - want).norm() / (1.0 + want.norm());
+    worst = std::max(worst, err);
+    EXPECT_LT(err, pick<S>(2e-5, 1e-5)) << "trial " << trial << ": " << got.transpose() << " vs " << want.transpose();
+  }
+  EXPECT_GT(worst, 0.0);
+}
+
+// A yaw joint turning against the vehicle's yaw holds the camera still: no lever-arm
+// acceleration, though the camera sits off the yaw axis (the rigid arm's w x (w x r) would be
+// 0.04 m/s^2 at 120 deg/s and 9 mm: a 0.23 deg tilt for an accelerometer-aided estimate).
+TYPED_TEST(EstimatorTest, YawJointAgainstTheVehiclesYawLeavesNoLeverAcceleration) {
+  using S = TypeParam;
+  Rng rng(29);
+  Model<double, 3> md = test::random_model<3>(rng);
+  // Joint 1 about the base's z through its origin: link 1's COM frame at c, unrotated, its screw
+  // [e_z; -e_z x r] with r = -c the base origin seen from it.
+  const Vec3<double> c(0.012, -0.007, -0.03), ez(0, 0, 1);
+  md.home[0] = SE3<double>{Mat3<double>::Identity(), c};
+  md.screw.col(0) << ez, ez.cross(c);
+  md.finalize();
+  const Model<S, 3> ms = md.template cast<S>();
+  const double w = 120 * 3.14159265358979323846 / 180, a = 7.0;
+  const VecN<double, 3> q(0.3, -0.2, 0.5), qd(-w, 0, 0), qdd(-a, 0, 0);
+  Data<S, 3> d;
+  forward_kinematics<S, 3>(ms, d, q.template cast<S>());
+  body_jacobian<S, 3>(ms, d);
+  ASSERT_GT(Vec3<double>(d.tool.p.template cast<double>()).template head<2>().norm(), 1e-3) << "the tool on the yaw axis";
+  const Vec3<S> got = lever_arm_acceleration<S, 3>(Mat3<S>::Identity(), d.tool, d.body_jacobian, qd.template cast<S>(),
+                                                   qdd.template cast<S>(), Vec3<S>(S(0), S(0), S(w)),
+                                                   Vec3<S>(S(0), S(0), S(a)));
+  EXPECT_LT(got.template cast<double>().norm(), pick<S>(1e-5, 1e-12));
 }
 
 }  // namespace
