@@ -120,10 +120,9 @@ template <typename S, int N> class Controller {
     const bool aiding = vehicle != nullptr && vehicle->has_acceleration;
     estimator_.set_aided(aiding);
     if (in.imu_new && cause != FaultReason::non_finite_input) {
-      // Aided, the estimator records the IMU's specific force less the lever-arm acceleration (known
-      // now, from this loop's own base estimate), i.e. the vehicle origin's, for aid() to compare.
-      estimator_.update(in.imu, aiding ? Vec3<S>(estimator_.orientation().transpose() * base_.lever_acceleration())
-                                       : Vec3<S>::Zero());
+      // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
+      // the base estimate), so that aid() compares the vehicle origin's.
+      estimator_.update(in.imu);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
     if (aiding && vehicle->timestamp_ns > last_vehicle_ns_) {
@@ -141,6 +140,8 @@ template <typename S, int N> class Controller {
     body_jacobian<S, N>(model_, data_);
     base_.update(data_.tool, data_.body_jacobian, qd_, estimator_.orientation(), estimator_.rate(), accel_,
                  vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
+    // The lever arm's acceleration lags by the differentiator's delay: recorded at the time it is of.
+    if (aiding) estimator_.record_compensation(in.now_ns - base_.lag_ns(), base_.lever_acceleration());
     // The autopilot's attitude, when it sends one, defines the world's heading: aligned at once
     // before the first activation, then followed slowly (the gyro holds yaw in between).
     if (vehicle != nullptr && estimator_.ready() && vehicle->quaternion_wxyz.allFinite() &&

@@ -43,6 +43,8 @@ template <typename S> class AttitudeEstimator {
     for (AidBin& b : bins_) b = AidBin{};
     last_bin_ = 0;
     have_record_ = false;
+    have_comp_ = false;
+    pending_.valid = false;
   }
 
   /// One IMU sample. accel_compensation: a known non-gravitational acceleration of the tool in {t},
@@ -129,7 +131,30 @@ template <typename S> class AttitudeEstimator {
 
   /// Aiding by the autopilot's acceleration (docs/tuning.md, "Estimator"). While on, the per-sample
   /// accelerometer correction is off and aid() corrects the tilt instead, once per autopilot message.
-  void set_aided(bool on) { aided_ = on; }
+  void set_aided(bool on) {
+    aided_ = on;
+    if (!on) {  // the compensation record restarts with the next aided tick
+      have_comp_ = false;
+      pending_.valid = false;
+    }
+  }
+
+  /// Aided: the known non-gravitational acceleration of the tool (world frame; the lever arm's)
+  /// at time t, recorded beside the specific force (trapezoid between successive calls) and
+  /// subtracted from it over aid()'s window. t may lag the samples (a differentiator's delay
+  /// given back): an aid() whose window this record does not yet reach waits for it (one).
+  void record_compensation(hal::TimeNs t, const Vec3<S>& c_world) {
+    if (!finite3<S>(c_world)) return;
+    if (have_comp_ && !(t > comp_t_)) return;
+    if (have_comp_ && t - comp_t_ <= kCompGapNs) record_into(comp_t_, comp_prev_, t, c_world, false, true);
+    comp_t_ = t;
+    comp_prev_ = c_world;
+    have_comp_ = true;
+    if (pending_.valid && comp_t_ >= pending_.to_ns) {
+      pending_.valid = false;
+      (void)apply_aid(pending_.from_ns, pending_.to_ns, pending_.expected);
+    }
+  }
   bool aided() const { return aided_; }
 
   /// One autopilot acceleration message: the mean specific force over [from_ns, to_ns] (the
@@ -143,23 +168,43 @@ template <typename S> class AttitudeEstimator {
   bool aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
     aid_accepted_ = false;
     if (phase_ != Phase::running || !(to_ns > from_ns) || !finite3<S>(expected_world)) return false;
+    if (have_comp_ && comp_t_ < to_ns) {  // the compensation record has not reached the window's end
+      pending_ = Pending{from_ns, to_ns, expected_world, true};
+      return false;
+    }
+    return apply_aid(from_ns, to_ns, expected_world);
+  }
+  /// The last aid() call was used.
+  bool aid_accepted() const { return aid_accepted_; }
+
+ private:
+  bool apply_aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
+    aid_accepted_ = false;
+    if (phase_ != Phase::running) return false;
     const std::int64_t bin = config_.aid_bin_ns;
     const std::int64_t first = floor_div(from_ns, bin), last = floor_div(to_ns - 1, bin);
     if (last - first + 1 > kAidBins || last_bin_ - first >= kAidBins) return false;
     // The integral of the recorded specific force over the window (edge bins by their overlap).
-    Vec3<S> integral = Vec3<S>::Zero();
-    S covered = S(0);
+    Vec3<S> integral = Vec3<S>::Zero(), comp = Vec3<S>::Zero();
+    S covered = S(0), comp_covered = S(0);
     for (std::int64_t k = first; k <= last; ++k) {
-      const AidBin& b = bins_[std::size_t(k % kAidBins)];
-      if (b.index != k || b.covered_ns == 0) continue;
+      const AidBin& b = bins_[slot_of(k)];
+      if (b.index != k) continue;
       if (b.turning) return false;
       const std::int64_t lo = k * bin > from_ns ? k * bin : from_ns, hi = (k + 1) * bin < to_ns ? (k + 1) * bin : to_ns;
       const S share = hal::nanoseconds<S>(hi - lo) / hal::nanoseconds<S>(bin);
       integral += share * b.integral;
       covered += share * hal::nanoseconds<S>(b.covered_ns);
+      comp += share * b.comp;
+      comp_covered += share * hal::nanoseconds<S>(b.comp_ns);
     }
-    if (covered < S(0.6) * hal::nanoseconds<S>(to_ns - from_ns)) return false;
-    const Vec3<S> f = integral / (covered * S(1e-9));
+    const S window = hal::nanoseconds<S>(to_ns - from_ns);
+    if (covered < S(0.6) * window) return false;
+    Vec3<S> f = integral / (covered * S(1e-9));
+    if (have_comp_) {
+      if (comp_covered < S(0.6) * window) return false;
+      f -= comp / (comp_covered * S(1e-9));
+    }
     const S nf = f.norm(), ne = expected_world.norm();
     if (!(std::abs(nf - ne) < config_.accel_gate * config_.gravity) || !(ne > S(0.5) * config_.gravity)) return false;
     // R = Exp(delta) R_true makes the measured world vector Exp(delta) times the expected one;
@@ -171,12 +216,16 @@ template <typename S> class AttitudeEstimator {
     R_ = C * R_;
     orthonormalize<S>(R_);
     accel_f_ = C * accel_f_;
-    for (AidBin& b : bins_) b.integral = C * b.integral;  // the record is in the estimate's world frame
+    for (AidBin& b : bins_) {  // the record is in the estimate's world frame
+      b.integral = C * b.integral;
+      b.comp = C * b.comp;
+    }
+    comp_prev_ = C * comp_prev_;
     aid_accepted_ = true;
     return true;
   }
-  /// The last aid() call was used.
-  bool aid_accepted() const { return aid_accepted_; }
+
+ public:
 
   Phase phase() const { return phase_; }
   bool ready() const { return phase_ == Phase::running; }
@@ -201,17 +250,31 @@ template <typename S> class AttitudeEstimator {
 
  private:
   static constexpr int kAidBins = 128;  ///< history of the world-frame specific force for aid()
+  static constexpr hal::TimeNs kCompGapNs = 50'000'000;  ///< longer between compensations: not joined
   struct AidBin {
     Vec3<S> integral = Vec3<S>::Zero();  ///< integral of the specific force over the covered time [m/s]
+    Vec3<S> comp = Vec3<S>::Zero();      ///< integral of the compensation (record_compensation) [m/s]
     std::int64_t index = -1;             ///< bin number (time / aid_bin_ns) this slot holds
-    std::int64_t covered_ns = 0;         ///< time within the bin with a record
+    std::int32_t covered_ns = 0;         ///< time within the bin with a record (a bin is milliseconds)
+    std::int32_t comp_ns = 0;            ///< time within the bin with a compensation
     bool turning = false;
   };
+  struct Pending {
+    hal::TimeNs from_ns = 0, to_ns = 0;
+    Vec3<S> expected = Vec3<S>::Zero();
+    bool valid = false;
+  };
   static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+  // The ring slot of bin k (k < 0 too: times before the clock's epoch, a lagged compensation).
+  static std::size_t slot_of(std::int64_t k) { return std::size_t(((k % kAidBins) + kAidBins) % kAidBins); }
 
   // The specific force between two samples, linearly interpolated, integrated (trapezoid) into
   // the bins the interval spans, split at the bin edges.
   void record(hal::TimeNs t0, const Vec3<S>& f0, hal::TimeNs t1, const Vec3<S>& f1, bool turning) {
+    record_into(t0, f0, t1, f1, turning, false);
+  }
+  // ... into the specific-force integral, or (compensation) into the compensation's.
+  void record_into(hal::TimeNs t0, const Vec3<S>& f0, hal::TimeNs t1, const Vec3<S>& f1, bool turning, bool compensation) {
     if (!(t1 > t0)) return;
     const std::int64_t bin = config_.aid_bin_ns;
     const S inv = S(1) / hal::nanoseconds<S>(t1 - t0);
@@ -221,12 +284,21 @@ template <typename S> class AttitudeEstimator {
       const std::int64_t k = floor_div(a, bin);
       const hal::TimeNs b = (k + 1) * bin < t1 ? (k + 1) * bin : t1;
       const Vec3<S> fb = b == t1 ? f1 : Vec3<S>(f0 + (f1 - f0) * (hal::nanoseconds<S>(b - t0) * inv));
-      AidBin& slot = bins_[std::size_t(k % kAidBins)];
-      if (slot.index != k) slot = AidBin{Vec3<S>::Zero(), k, 0, false};
-      slot.integral += (fa + fb) * (S(0.5e-9) * hal::nanoseconds<S>(b - a));
-      slot.covered_ns += b - a;
-      slot.turning = slot.turning || turning;
-      last_bin_ = k;
+      AidBin& slot = bins_[slot_of(k)];
+      if (slot.index != k) {
+        slot = AidBin{};
+        slot.index = k;
+      }
+      const Vec3<S> area = (fa + fb) * (S(0.5e-9) * hal::nanoseconds<S>(b - a));
+      if (compensation) {
+        slot.comp += area;
+        slot.comp_ns += std::int32_t(b - a);
+      } else {
+        slot.integral += area;
+        slot.covered_ns += std::int32_t(b - a);
+        slot.turning = slot.turning || turning;
+        last_bin_ = k;
+      }
       a = b;
       fa = fb;
     }
@@ -286,6 +358,10 @@ template <typename S> class AttitudeEstimator {
   std::int64_t last_bin_ = 0;
   Vec3<S> f_prev_ = Vec3<S>::Zero();
   bool have_record_ = false;
+  Vec3<S> comp_prev_ = Vec3<S>::Zero();
+  hal::TimeNs comp_t_ = 0;
+  bool have_comp_ = false;
+  Pending pending_{};
 };
 
 /// The lever arm's acceleration: the tool origin's acceleration relative to the base origin, in
@@ -330,6 +406,10 @@ template <typename S, int N> class BaseEstimator {
   void configure(const EstimatorConfig<S>& c, S rate_hz) {
     const S two_pi = S(6.283185307179586);
     wf_ = two_pi * c.base_angular_accel_filter_hz;
+    // Through int32 (the delay is milliseconds): float to int64 would pull in double routines on a
+    // single-precision FPU.
+    const S lag = S(2) * kZeta / wf_;  // [s], at most 1 (a filter below 0.25 Hz: no differentiator)
+    lag_ns_ = hal::TimeNs(std::int32_t((lag < S(1) ? lag : S(1)) * S(1e9) + S(0.5)));
     af_ = two_pi * c.base_accel_filter_hz;
     dt_ = S(1) / rate_hz;
     gravity_ = c.gravity;
@@ -361,13 +441,15 @@ template <typename S, int N> class BaseEstimator {
       initialised_ = true;
     }
     // State-variable filter: x1' = x2, x2' = wf^2 (u - x1) - 2 zeta wf x2 (semi-implicit Euler).
-    const S z = S(0.8);
+    const S z = kZeta;
     w_dot_ += dt_ * (wf_ * wf_ * (w0 - w_f_) - S(2) * z * wf_ * w_dot_);
     w_f_ += dt_ * w_dot_;
     // The same filter on the joint rates: qdd lags as omega_0-dot does.
     qdd_ += dt_ * (wf_ * wf_ * (qd - qd_f_) - S(2) * z * wf_ * qdd_);
     qd_f_ += dt_ * qdd_;
-    lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd, qdd_, w0, w_dot_);
+    // Every input from the filter, so that the whole lever term lags by lag_ns(), which the
+    // aided record gives back (AttitudeEstimator::record_compensation).
+    lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd_f_, qdd_, w_f_, w_dot_);
     Vec3<S> a0;
     if (vehicle != nullptr && vehicle->has_acceleration) {
       a0 = vehicle->acceleration;
@@ -391,9 +473,14 @@ template <typename S, int N> class BaseEstimator {
   const Vec3<S>& acceleration_world() const { return accel_; }
   /// The lever arm's acceleration of the last update (lever_arm_acceleration), world frame.
   const Vec3<S>& lever_acceleration() const { return lever_; }
+  /// The differentiators' delay at low frequencies, 2 zeta / omega_n: what lever_acceleration()
+  /// and omega_0-dot lag the truth by [ns].
+  hal::TimeNs lag_ns() const { return lag_ns_; }
 
  private:
-  S wf_ = S(0), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81);
+  static constexpr S kZeta = S(0.8);  ///< the differentiators' damping
+  S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81);
+  hal::TimeNs lag_ns_ = 0;
   bool initialised_ = false;
   Vec3<S> w_f_ = Vec3<S>::Zero(), w_dot_ = Vec3<S>::Zero(), accel_ = Vec3<S>::Zero(), lever_ = Vec3<S>::Zero();
   VecN<S, N> qd_f_ = VecN<S, N>::Zero(), qdd_ = VecN<S, N>::Zero();  // the joint-rate differentiator

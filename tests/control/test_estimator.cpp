@@ -34,6 +34,15 @@ template <typename S> hal::ImuSample<S> sample(const Mat3<double>& R, const Vec3
   return s;
 }
 
+/// No calibration, a fast crossover (any mismatch in the aiding shows).
+template <typename S> EstimatorConfig<S> fast_aiding_config() {
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0);
+  cfg.crossover_hz = S(0.5);
+  cfg.bias_crossover_hz = S(0.1);
+  return cfg;
+}
+
 template <typename S> double tilt_error(const Mat3<S>& est, const Mat3<double>& truth) {
   // Angle between the estimated and the true "up" in the tool frame.
   const Vec3<double> a = est.template cast<double>().row(2).transpose(), b = truth.row(2).transpose();
@@ -200,11 +209,7 @@ TYPED_TEST(EstimatorTest, DelayMatchedAidingRemovesTheAutopilotsLatency) {
   const double period = 0.02, latency = 0.02;
   for (const bool delay_matched : {true, false}) {
     AttitudeEstimator<S> est;
-    EstimatorConfig<S> cfg;
-    cfg.calibration_s = S(0);
-    cfg.crossover_hz = S(0.5);  // fast, to make any mismatch show
-    cfg.bias_crossover_hz = S(0.1);
-    est.configure(cfg);
+    est.configure(fast_aiding_config<S>());
     est.set_aided(delay_matched);
     const Mat3<double> I = Mat3<double>::Identity();
     std::int64_t last_message = -1;
@@ -229,6 +234,46 @@ TYPED_TEST(EstimatorTest, DelayMatchedAidingRemovesTheAutopilotsLatency) {
       EXPECT_LT(worst, pick<S>(1e-5, 5e-6)) << "delay-matched";  // measured 7e-7 rad, both scalars
     else
       EXPECT_GT(worst, 1e-2) << "positive control";  // measured 0.083 rad (4.7 deg)
+  }
+}
+
+// A known non-gravitational acceleration of the tool (a lever arm's: 3 m/s^2 at 1 Hz along x,
+// the vehicle still), known only 6.4 ms late (a differentiator's delay) and recorded at the time
+// it is of: aid() takes it out of each window and the tilt holds, also with an autopilot that
+// has no latency, whose windows the late record reaches only later (the aid then waits).
+// Positive controls: the same values recorded at the time they arrive, and none at all.
+TYPED_TEST(EstimatorTest, LateCompensationRecordedAtItsTimeIsTakenOutOfTheWindow) {
+  using S = TypeParam;
+  const double kPi = 3.14159265358979323846, amp = 3.0, f = 1.0;
+  auto lever = [&](double t) { return t < 0 ? 0.0 : amp * std::sin(2 * kPi * f * t); };
+  const std::int64_t lag = 6'366'000;  // ns
+  enum class Mode { at_its_time, as_it_arrives, none };
+  for (const Mode mode : {Mode::at_its_time, Mode::as_it_arrives, Mode::none}) {
+    AttitudeEstimator<S> est;
+    est.configure(fast_aiding_config<S>());
+    const Mat3<double> I = Mat3<double>::Identity();
+    double worst = 0;
+    int accepted = 0;
+    bool was_accepted = false;
+    for (std::int64_t k = 0; k <= 3000; ++k) {
+      const std::int64_t t = k * kMs;
+      est.set_aided(true);
+      est.update(sample<S>(I, Vec3<double>::Zero(), t, Vec3<double>::Zero(), Vec3<double>(lever(double(t) * 1e-9), 0, 0)));
+      if (k % 20 == 0 && k >= 40)  // a 50 Hz autopilot without latency: the vehicle is still
+        (void)est.aid(t - 20 * kMs, t, Vec3<S>(S(0), S(0), S(9.81)));
+      const double known = lever(double(t - lag) * 1e-9);  // what the late estimate says now
+      if (mode == Mode::at_its_time) est.record_compensation(t - lag, Vec3<S>(S(known), S(0), S(0)));
+      if (mode == Mode::as_it_arrives) est.record_compensation(t, Vec3<S>(S(known), S(0), S(0)));
+      if (est.aid_accepted() && !was_accepted) ++accepted;
+      was_accepted = est.aid_accepted();
+      worst = std::max(worst, tilt_error<S>(est.orientation(), I));
+    }
+    if (mode == Mode::at_its_time) {
+      EXPECT_GT(accepted, 100) << "the waiting aids were applied";
+      EXPECT_LT(worst, pick<S>(1e-6, 1e-7)) << "recorded at its time";  // measured 4.7e-9 (float), 2e-10 rad
+    } else {
+      EXPECT_GT(worst, 1e-3) << "positive control " << int(mode);  // measured 6.1e-3 (as it arrives), 0.17 rad (none)
+    }
   }
 }
 
