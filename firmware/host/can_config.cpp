@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -181,8 +182,8 @@ void Loader::read(const toml::table& root) {
 void Loader::read_bus(Reader& b) {
   hal::can::BusConfig& bus = c_.bus;
   const std::string iface = b.string("interface", "can0");
-  if (iface.empty() || iface.size() >= bus.interface.size()) {
-    b.error(b.node("interface"), "interface", "must be 1 to 15 characters (a Linux interface name)");
+  if (const std::string why = interface_name_problem(iface); !why.empty()) {
+    b.error(b.node("interface"), "interface", why);
   } else {
     bus.interface.fill('\0');
     std::copy(iface.begin(), iface.end(), bus.interface.begin());
@@ -425,7 +426,10 @@ void Loader::read_imu(Reader& t) {
 
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   const bool has_matrix = t.has("rotation"), has_rpy = t.has("mount_rpy_deg");
-  if (has_matrix && has_rpy) t.error(t.node("mount_rpy_deg"), "mount_rpy_deg", "give either rotation or mount_rpy_deg, not both");
+  if (has_matrix && has_rpy) {
+    t.error(t.node("mount_rpy_deg"), "mount_rpy_deg", "give either rotation or mount_rpy_deg, not both");
+    (void)t.take("mount_rpy_deg");  // known, only one too many: not also an unknown key
+  }
   if (has_matrix) {
     const toml::node* n = t.take("rotation");
     const toml::array* rows = n != nullptr ? n->as_array() : nullptr;
@@ -862,6 +866,15 @@ BusLoad bus_load(const CanConfig& c) {
 // ---- entry points ------------------------------------------------------------------------------
 
 CanConfigError::CanConfigError(std::vector<std::string> errors) : std::runtime_error(join(errors)), errors_(std::move(errors)) {}
+
+std::string interface_name_problem(const std::string& name) {
+  if (name.empty() || name.size() > 15) return "must be 1 to 15 characters (a Linux interface name)";
+  if (name == "." || name == "..") return "'" + name + "' is not an interface name";
+  for (const char ch : name)
+    if (ch == '/' || ch == ':' || std::isspace(static_cast<unsigned char>(ch)) != 0 || static_cast<unsigned char>(ch) < 0x20)
+      return "must not contain '/', ':', white space or control characters (a Linux interface name)";
+  return "";
+}
 
 CanCheck check_can_config(const std::string& text, const std::string& file) {
   CanCheck out;

@@ -127,6 +127,10 @@ struct CanCheck {
   std::vector<std::string> errors;  ///< "FILE:LINE: key: reason", in file order where possible
 };
 /// Reads and validates text (named file in messages). Never throws.
+/// Why name is not a Linux network interface name (1 to 15 characters, none of them '/', ':' or
+/// white space, not "." or ".."), or "" when it is one.
+std::string interface_name_problem(const std::string& name);
+
 CanCheck check_can_config(const std::string& text, const std::string& file);
 /// The same from a file; a missing or unreadable file is an error "PATH: cannot open ...".
 CanCheck check_can_config_file(const std::string& path);

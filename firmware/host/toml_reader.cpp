@@ -2,6 +2,7 @@
 #include "host/toml_reader.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -25,6 +26,8 @@ toml::table parse(const std::string& text, const std::string& file) {
 }
 
 std::string read_file(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw Error(path + ": is a directory, not a " + what + " file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open the " + what + " file");
   std::ostringstream s;

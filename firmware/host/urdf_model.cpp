@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -290,6 +291,8 @@ UrdfChain load_urdf_string(const std::string& xml, const std::string& tool_link,
 }
 
 UrdfChain load_urdf_file(const std::string& path, const std::string& tool_link) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ModelError(path + ": is a directory, not a model file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open the model file");
   std::ostringstream text;

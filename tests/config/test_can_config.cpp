@@ -150,6 +150,9 @@ TEST(CanConfig, EveryRuleNamesItsKey) {
       {"[bus]\nbitrate = \"1M\"\n" + j3, "bus.bitrate: must be an integer"},
       {"[bus]\n" + j3, "bus.bitrate: is required"},
       {bus("interface = \"a_very_long_interface_name\"") + j3, "bus.interface: must be 1 to 15 characters"},
+      {bus("interface = \"ca n0\"") + j3, "bus.interface: must not contain '/', ':', white space"},
+      {bus("interface = \"can/0\"") + j3, "bus.interface: must not contain '/', ':', white space"},
+      {bus("interface = \"..\"") + j3, "bus.interface: '..' is not an interface name"},
       {"control_rate_hz = 10\n" + bus() + j3, "control_rate_hz: must be in [50, 100000]"},
       // bus
       {"[bus]\nbitrate = 900000\n" + j3, "bus.bitrate: must be a standard CAN bit rate"},
@@ -346,6 +349,20 @@ TEST(CanConfig, MissingFileIsAClearError) {
   ASSERT_EQ(r.errors.size(), 1u);
   EXPECT_EQ(r.errors[0], "/nonexistent/gimbal.toml: cannot open the configuration file");
   EXPECT_THROW(gimbal::host::load_can_config("/nonexistent/gimbal.toml"), gimbal::host::CanConfigError);
+}
+
+TEST(CanConfig, DirectoryIsAClearError) {
+  const CanCheck r = gimbal::host::check_can_config_file("/tmp");
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0], "/tmp: is a directory, not a configuration file");
+}
+
+// Both IMU mounting forms: one error for the pair, not also "unknown key" for the second.
+TEST(CanConfig, RotationAndMountAnglesTogetherIsOneError) {
+  const CanCheck r = check("control_rate_hz = 100\n" + bus() + mit(1, 0x11) + mit(2, 0x12) + mit(3, 0x13) +
+                           imu("rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\nmount_rpy_deg = [0, 0, 90]"));
+  ASSERT_EQ(r.errors.size(), 1u) << all(r.errors);
+  EXPECT_TRUE(has(r.errors, "imu.mount_rpy_deg: give either rotation or mount_rpy_deg, not both")) << all(r.errors);
 }
 
 TEST(CanConfig, NeverThrowsOnMangledInput) {

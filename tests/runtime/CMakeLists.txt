@@ -4,7 +4,8 @@
 # - runtime_vcan (label `vcan`, run inside UML by tests/vcan/run_in_uml.sh): gimbal-fw as a
 #   process on vcan0 against an independent python3-can peer (its own DroneCAN framing and
 #   CRC, MIT frames by hand): torque frames, SIGINT shutdown, IMU loss.
-# - runtime_fw_needs_imu (label `runtime`): gimbal-fw refuses a configuration without [imu].
+# - runtime_fw_needs_imu (label `runtime`): gimbal-fw refuses a configuration without [imu];
+#   runtime_fw_* (label `runtime`): bad options and a directory for the configuration.
 if(TARGET gimbal_runtime)
   find_package(nlohmann_json 3 REQUIRED)
   gimbal_test(test_runtime SOURCES test_runtime.cpp LIBS gimbal_runtime nlohmann_json::nlohmann_json LABELS runtime)
@@ -16,6 +17,20 @@ if(TARGET gimbal_runtime)
              COMMAND gimbal-fw --config ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/gm6020_3axis.toml --duration 0.1)
     set_tests_properties(runtime_fw_needs_imu PROPERTIES LABELS runtime
                          PASS_REGULAR_EXPRESSION "gm6020_3axis.toml: no \\[imu\\] table: gimbal-fw takes the camera IMU from the bus")
+    # Bad options are refused before anything opens: a NaN duration (CLI11's ranges let NaN
+    # through), an empty or impossible interface name, a directory for the configuration.
+    set(_dm ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/dm4310_3axis_dronecan_imu.toml)
+    add_test(NAME runtime_fw_nan_duration COMMAND gimbal-fw --config ${_dm} --duration nan)
+    set_tests_properties(runtime_fw_nan_duration PROPERTIES LABELS runtime PASS_REGULAR_EXPRESSION "--duration: not a finite number")
+    add_test(NAME runtime_fw_empty_interface COMMAND gimbal-fw --config ${_dm} --interface "")
+    set_tests_properties(runtime_fw_empty_interface PROPERTIES LABELS runtime
+                         PASS_REGULAR_EXPRESSION "--interface '': must be 1 to 15 characters")
+    add_test(NAME runtime_fw_bad_interface COMMAND gimbal-fw --config ${_dm} --interface "can/0")
+    set_tests_properties(runtime_fw_bad_interface PROPERTIES LABELS runtime
+                         PASS_REGULAR_EXPRESSION "--interface 'can/0': must not contain '/'")
+    add_test(NAME runtime_fw_config_directory COMMAND gimbal-fw --config ${PROJECT_SOURCE_DIR}/firmware)
+    set_tests_properties(runtime_fw_config_directory PROPERTIES LABELS runtime
+                         PASS_REGULAR_EXPRESSION "firmware: is a directory, not a configuration file")
     # The system's python3 (the Debian package python3-can belongs to it), as the UML guest's PATH finds it.
     find_program(GIMBAL_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin /bin NO_DEFAULT_PATH)
     if(GIMBAL_SYSTEM_PYTHON3)

@@ -13,11 +13,14 @@
 #include "runtime.hpp"
 
 #include "hal/socketcan/socketcan_bus.hpp"
+#include "host/can_config.hpp"
 #include "host/urdf_model.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <iostream>
 
@@ -29,8 +32,16 @@ int main(int argc, char** argv) {
   bool json = false, no_realtime = false, lockstep = false;
   double lockstep_timeout = 5;
   app.add_option("--config", config_path, "gimbal.toml (docs/configuration.md)")->required();
+  // CLI11's ranges let NaN through (every comparison with it is false).
+  const CLI::Validator finite(
+      [](std::string& s) {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        return end != s.c_str() && std::isfinite(v) ? std::string() : std::string("not a finite number");
+      },
+      "FINITE");
   app.add_option("--duration", duration, "stop after SECONDS (default: run until SIGINT/SIGTERM)")
-      ->check(CLI::Range(0.0, 1e9));
+      ->check(CLI::Range(0.0, 1e9) & finite);
   app.add_flag("--json", json, "print the summary as one JSON object on stdout");
   app.add_flag("--no-realtime", no_realtime, "do not ask for SCHED_FIFO and locked memory");
   app.add_option("--trigger", trigger, "tick on a timer (default) or on each RawIMU transfer (overrides [runtime].trigger)")
@@ -41,7 +52,7 @@ int main(int argc, char** argv) {
                "(--duration in simulated seconds); never with real devices")
       ->excludes("--trigger");
   app.add_option("--lockstep-timeout", lockstep_timeout, "with --lockstep: stop after this many wall seconds without a sync")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::PositiveNumber & finite)
       ->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -82,9 +93,9 @@ int main(int argc, char** argv) {
                  "(a DroneCAN RawIMU node); an IMU on a controller board needs an MCU port (docs/bring-up.md)\n";
     return 2;
   }
-  if (!iface.empty()) {
-    if (iface.size() >= config.bus.interface.size()) {
-      std::cerr << "gimbal-fw: --interface: '" << iface << "' is longer than 15 characters\n";
+  if (app.count("--interface") > 0) {
+    if (const std::string why = host::interface_name_problem(iface); !why.empty()) {
+      std::cerr << "gimbal-fw: --interface '" << iface << "': " << why << "\n";
       return 1;
     }
     config.bus.interface.fill('\0');
