@@ -1,5 +1,5 @@
 # The host CLI `gimbal`: one source file per subcommand (dynamics_command.cpp, ...), the
-# shared JSON field helpers in json_fields.cpp, the argument parser in main.cpp.
+# shared JSON field helpers in json_fields.cpp, the output check in output.cpp, the argument parser in main.cpp.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
@@ -10,7 +10,8 @@ add_library(gimbal_cli_commands STATIC
   can_check.cpp
   emulate_command.cpp
   model_command.cpp
-  json_fields.cpp)
+  json_fields.cpp
+  output.cpp)
 target_include_directories(gimbal_cli_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gimbal_cli_commands
   PUBLIC gimbal_host gimbal_core gimbal_sil gimbal_protocols gimbal_emulated CLI11::CLI11 nlohmann_json::nlohmann_json

@@ -1,6 +1,7 @@
 // `gimbal can check gimbal.toml [--json]`: the configuration's summary, its bus load per
 // device and message (worst-case bit stuffing), warnings and errors (docs/cli.md).
 #include "can_check.hpp"
+#include "output.hpp"
 
 #include "host/can_config.hpp"
 
@@ -231,8 +232,7 @@ int run_can_check(const CanCheckOptions& options, std::ostream& out, std::ostrea
                                    " warning(s)")
         << '\n';
   }
-  out.flush();
-  if (!out) return 2;
+  if (!output_written(out, err, "can check")) return 2;
   return r.errors.empty() ? (r.config.warnings.empty() ? 0 : 1) : 2;
 }
 

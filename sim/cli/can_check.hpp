@@ -23,7 +23,7 @@ struct CanCheckOptions {
 void add_can_check_command(CLI::App& can, CommandRun& run);
 
 /// Exit status: 0 valid, no warnings; 1 valid with warnings; 2 errors (unreadable file, TOML
-/// syntax, a bad key or value, an ID collision, a bus load above 100 %).
+/// syntax, a bad key or value, an ID collision, a bus load above 100 %) or stdout failed.
 int run_can_check(const CanCheckOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace gimbal::cli

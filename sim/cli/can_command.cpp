@@ -3,6 +3,7 @@
 // by ID, GM6020 by its fixed IDs, ODrive nodes), in that order of precedence.
 #include "can_command.hpp"
 #include "can_check.hpp"
+#include "output.hpp"
 
 #include "protocols/dronecan/messages.hpp"
 #include "protocols/dronecan/transport.hpp"
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -34,6 +36,7 @@ namespace dc = protocols::dronecan;
 constexpr std::size_t kMaxMitMotors = 32;
 constexpr std::size_t kSessions = 128;        // (data type, source) pairs per interface
 constexpr std::size_t kMaxTransfer = 136;     // RawIMU with full covariance, CAN FD padding
+constexpr double kMaxRange = 1e300;           // MIT ranges: 2 x range x 65535 stays finite
 
 const char* const kHelpFooter = R"(Input: a candump log (candump -l): one frame per line,
   (1700000000.123456) can0 123#DEADBEEF        classic, 3 hex digits: standard ID
@@ -45,8 +48,8 @@ Standard IDs: --mit ID[@MASTER]=MODEL (repeatable), --gm6020, --odrive all|N,N,.
   damiao, cubemars or katz (ranges: |p| <= P rad, |v| <= V rad/s, |t| <= T N m).
 Output: one JSON object per message on stdout: t, iface, id, type, (DroneCAN) src, tid,
   prio, and the fields by their specification names. Summary on stderr.
-Exit status: 0, 1 some lines were not frames (file:line: reason on stderr), 2 bad option
-  or unreadable file. Details: docs/cli.md)";
+Exit status: 0, 1 some lines were not frames (file:line: reason on stderr), 2 bad option,
+  unreadable file or failed output. Details: docs/cli.md)";
 
 // ---- options ---------------------------------------------------------------------------------
 
@@ -72,6 +75,10 @@ double parse_range(const std::string& s, const std::string& what) {
   }
   if (used != s.size() || !(v > 0) || !std::isfinite(v))
     throw std::invalid_argument(what + " '" + s + "' is not a positive number");
+  // Decoding scales a raw value of up to 16 bits by the span 2 x range (mit.hpp, to_float): a
+  // range whose span or scaled values overflow (above ~1.4e303) would print them as null.
+  if (v > kMaxRange)
+    throw std::invalid_argument(what + " '" + s + "' is too large (the decoded values overflow; at most 1e300)");
   return v;
 }
 
@@ -472,7 +479,8 @@ class Decoder {
       return;
     }
     ++messages_;
-    out << j.dump() << '\n';
+    // The interface name is the log's bytes: invalid UTF-8 prints as U+FFFD, never fatal.
+    out << j.dump(-1, ' ', false, ojson::error_handler_t::replace) << '\n';
   }
 
   void summary(std::ostream& err, const std::string& name, long lines, long bad_lines, long error_frames) const {
@@ -543,8 +551,9 @@ int run_can_decode(const CanDecodeOptions& options, std::istream& in, const std:
       continue;
     }
     decoder->frame(lf, out);
+    if (!out) break;  // the output failed: reported below, nothing more to write
   }
-  out.flush();
+  if (!output_written(out, err, "can decode")) return 2;
   if (in.bad()) {
     err << "gimbal can decode: " << name << ": read error after line " << line_no << '\n';
     return 2;

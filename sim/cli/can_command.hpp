@@ -26,7 +26,8 @@ struct CanDecodeOptions {
 void add_can_command(CLI::App& app, CommandRun& run);
 
 /// Decodes the log read from in (named name in messages). Exit status: 0 every line was a
-/// frame (decoded or not), 1 some lines were not frames, 2 a bad option.
+/// frame (decoded or not), 1 some lines were not frames, 2 a bad option, a read error or
+/// a failed write to out.
 int run_can_decode(const CanDecodeOptions& options, std::istream& in, const std::string& name, std::ostream& out,
                    std::ostream& err);
 

@@ -3,6 +3,7 @@
 #include "dynamics_command.hpp"
 
 #include "json_fields.hpp"
+#include "output.hpp"
 
 #include "core/dynamics.hpp"
 #include "host/urdf_model.hpp"
@@ -166,6 +167,7 @@ template <int N> int serve(const host::UrdfChain& chain, std::istream& in, std::
       text += '\n';
       out.write(text.data(), static_cast<std::streamsize>(text.size()));
       out.flush();
+      if (!out) break;  // reported below
     } catch (const FieldError& e) {
       fail(e.field().empty() ? std::string(e.what()) : "field '" + e.field() + "': " + e.what());
     } catch (const json::exception& e) {
@@ -176,10 +178,7 @@ template <int N> int serve(const host::UrdfChain& chain, std::istream& in, std::
     err << "gimbal dynamics: error reading the input after line " << line_no << '\n';
     return 2;
   }
-  if (!out) {
-    err << "gimbal dynamics: error writing the output\n";
-    return 2;
-  }
+  if (!output_written(out, err, "dynamics")) return 2;
   return failed ? 1 : 0;
 }
 

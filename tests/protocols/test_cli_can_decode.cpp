@@ -214,6 +214,51 @@ TEST(CliCanDecode, CanFdRawImuAndInterfacesApart) {
   EXPECT_EQ(r.lines[0]["covariance"], json::array());
 }
 
+TEST(CliCanDecode, InvalidUtf8InAnInterfaceNameIsReplacedNotFatal) {
+  // The log's bytes go into "iface": 0xFF is not UTF-8; the line still prints, as U+FFFD.
+  std::string log;
+  int tid = 0;  // the tail byte's transfer ID: 0, 1, 2 (a repeated one on can0 would be stale)
+  for (const char* iface : {"can0", "can\xFF" "0", "can0"})
+    log += std::string("(1700000000.000100) ") + iface + " 1801552A#D204000050EFBEC" + std::to_string(tid++) + "\n";
+  const CliRun r = decode(log, "");  // every output line parses as JSON (decode() throws otherwise)
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_EQ(r.lines.size(), 3u) << r.out << r.err;
+  EXPECT_EQ(r.lines[0]["iface"], "can0");
+  EXPECT_EQ(r.lines[1]["iface"], "can\xEF\xBF\xBD" "0");
+  EXPECT_EQ(r.lines[2]["iface"], "can0");
+  for (const json& l : r.lines) EXPECT_EQ(l["type"], "uavcan.protocol.NodeStatus");
+  EXPECT_NE(r.err.find("3 lines, 3 frames, 3 messages decoded"), std::string::npos) << r.err;
+}
+
+TEST(CliCanDecode, MitRangesWhoseDecodedValuesOverflowAreRefused) {
+  const CliRun r = decode("(1700000000.000100) can0 011#1180008008001E20\n", "--mit '1@0x11=damiao:1e308,1e308,1e308,1e308,1e308'");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.lines.empty()) << r.out;
+  EXPECT_NE(r.err.find("--mit '1@0x11=damiao:1e308,1e308,1e308,1e308,1e308': range '1e308' is too large"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(decode("", "--mit 1@0x11=damiao:12.5,30,1e301").status, 2);
+  const CliRun big = decode("(1700000000.000100) can0 011#1180008008001E20\n", "--mit 1@0x11=damiao:1e300,1e300,1e300");
+  ASSERT_EQ(big.status, 0) << big.err;
+  ASSERT_EQ(big.lines.size(), 1u) << big.err;
+  EXPECT_TRUE(big.lines[0]["position"].is_number()) << big.out;
+  EXPECT_TRUE(big.lines[0]["torque"].is_number()) << big.out;
+}
+
+TEST(CliCanDecode, AFailedWriteToStdoutIsReportedWithStatus2) {
+  const fs::path log = fs::temp_directory_path() / ("gimbal_can_full_" + std::to_string(::getpid()) + ".log");
+  const fs::path err = fs::path(log).replace_extension(".err");
+  std::ofstream(log) << "(1700000000.000100) can0 1801552A#D204000050EFBEC0\n";
+  const std::string cmd =
+      std::string(GIMBAL_CLI_EXE) + " can decode " + log.string() + " > /dev/full 2> " + err.string();
+  const int raw = std::system(cmd.c_str());
+  const std::string text = slurp(err);
+  fs::remove(log);
+  fs::remove(err);
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 2) << text;
+  EXPECT_NE(text.find("gimbal can decode: cannot write the output: No space left on device"), std::string::npos) << text;
+}
+
 TEST(CliCanDecode, BadOptionsAndMissingFileExitWith2) {
   EXPECT_EQ(decode("", "--mit 1=nope").status, 2);
   EXPECT_NE(decode("", "--mit 1=nope").err.find("--mit '1=nope': unknown model 'nope'"), std::string::npos);
