@@ -6,6 +6,8 @@
 // plant's truth: the camera's world orientation against the one it had when scoring started.
 #include "emulate_command.hpp"
 
+#include "output.hpp"
+
 #include "hal/lockstep.hpp"
 #include "hal/loopback_bus.hpp"
 #include "host/can_config.hpp"
@@ -35,6 +37,11 @@ namespace gimbal::cli {
 namespace {
 
 using Config = hal::can::SystemConfig<double, 3>;
+
+constexpr double kMaxDurationS = 3600;        // --duration, --lockstep-timeout [s]
+constexpr double kMinStepMs = 0.001, kMaxStepMs = 1000;
+constexpr double kMaxLatencyUs = 1e6;         // 1 s
+constexpr double kMaxReplyUs = 1e5;           // as gimbal sim --reply-us
 
 Config builtin_config(const EmulateOptions& o) {
   Config c;
@@ -85,11 +92,12 @@ void add_emulate_command(CLI::App& app, CommandRun& run) {
   sub->add_option("--scenario", opt->scenario, "Scenario file (TOML, docs/scenarios.md): the plant")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--duration", opt->duration, "Plant seconds to run (default: the scenario's start-up + duration)");
-  sub->add_option("--step-ms", opt->step_ms, "Emulation step [ms] (default 0.125 on the loopback, 0.25 on SocketCAN)")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--latency-us", opt->latency_us, "Delay of every frame the devices send [us] (reply delay + wire time)")
-      ->check(CLI::NonNegativeNumber)
+  // The numbers are checked by run_emulate (exit status 2; CLI11's number checks let NaN through).
+  sub->add_option("--duration", opt->duration, "Plant seconds to run, at most 3600 (default: the scenario's start-up + duration)")
+      ->each([opt](const std::string&) { opt->duration_given = true; });
+  sub->add_option("--step-ms", opt->step_ms, "Emulation step [ms], 0.001 to 1000 (default 0.125 on the loopback, 0.25 on SocketCAN)")
+      ->each([opt](const std::string&) { opt->step_given = true; });
+  sub->add_option("--latency-us", opt->latency_us, "Delay of every frame the devices send [us], 0 to 1e6 (reply delay + wire time)")
       ->capture_default_str();
   sub->add_option("--drivers", opt->drivers, "Driver of joints 1, 2, 3: mit, gm6020 or odrive")
       ->expected(3)
@@ -102,11 +110,10 @@ void add_emulate_command(CLI::App& app, CommandRun& run) {
   sub->add_flag("--lockstep", opt->lockstep,
                 "SocketCAN: advance the plant one control period per answered sync of `gimbal-fw --lockstep` "
                 "(simulated time; a test harness, never with real devices)");
-  sub->add_option("--lockstep-timeout", opt->lockstep_timeout_s, "With --lockstep: give up after this many wall seconds without an answer")
-      ->check(CLI::PositiveNumber)
+  sub->add_option("--lockstep-timeout", opt->lockstep_timeout_s,
+                  "With --lockstep: give up after this many wall seconds (up to 3600) without an answer")
       ->capture_default_str();
-  sub->add_option("--reply-us", opt->reply_us, "With --lockstep: when in the period the MIT replies leave [us]")
-      ->check(CLI::NonNegativeNumber)
+  sub->add_option("--reply-us", opt->reply_us, "With --lockstep: when in the period the MIT replies leave [us], 0 to 1e5")
       ->capture_default_str();
   sub->add_option("--candump", opt->candump, "Write every frame on the bus into a candump -l log ('gimbal can decode' reads it)");
   sub->callback([opt, &run]() { run = [opt]() { return run_emulate(*opt, std::cout, std::cerr); }; });
@@ -173,7 +180,7 @@ struct RunInfo {
 };
 
 int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& config, const std::string& config_name,
-           const Emu& emu, const HoldScore& score, const RunInfo& info, std::ostream& out) {
+           const Emu& emu, const HoldScore& score, const RunInfo& info, std::ostream& out, std::ostream& err) {
   const sil::Stats hs = score.stats();
   if (o.json) {
     nlohmann::json j;
@@ -230,7 +237,7 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
                     {"lateness_p99_us", info.lateness_p99_us},
                     {"lateness_max_us", info.lateness_max_us}};
     out << j.dump() << '\n';
-    return 0;
+    return output_written(out, err, "emulate") ? 0 : 3;
   }
   out << "emulated " << info.plant_seconds << " s of " << sc.name << " on " << o.bus << (config.bus.fd ? " (CAN FD)" : "")
       << (info.realtime ? " in real time" : "") << (info.lockstep ? " in lockstep" : "") << " with " << config_name;
@@ -259,7 +266,7 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
         << ", p99 " << hs.p99 << ", max " << hs.max << std::defaultfloat << " over " << score.samples() << " samples\n";
   else
     out << "  camera vs held: not scored (the run ended before t = " << sc.startup << " s)\n";
-  return 0;
+  return output_written(out, err, "emulate") ? 0 : 3;
 }
 
 #ifdef GIMBAL_HAVE_SOCKETCAN
@@ -325,7 +332,7 @@ int run_lockstep(const EmulateOptions& o, const sil::Scenario& sc, const Config&
   info.bus = bus.counters();
   info.have_bus = true;
   info.port = port->port_counters();
-  const int r = report(o, sc, config, config_name, emu, score, info, out);
+  const int r = report(o, sc, config, config_name, emu, score, info, out, err);
   return rc != 0 ? rc : r;
 }
 #endif
@@ -333,6 +340,21 @@ int run_lockstep(const EmulateOptions& o, const sil::Scenario& sc, const Config&
 }  // namespace
 
 int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
+  // Every number in its range (NaN in none): an absurd step or duration would never end, and
+  // the nanosecond conversions below must not overflow.
+  const auto bad_number = [&](const char* option, double v, const char* range) {
+    err << "gimbal emulate: " << option << " must be " << range << " (got " << v << ")\n";
+    return 2;
+  };
+  if (o.duration_given && !(o.duration > 0 && o.duration <= kMaxDurationS))
+    return bad_number("--duration", o.duration, "in (0, 3600] s");
+  if (o.step_given && !(o.step_ms >= kMinStepMs && o.step_ms <= kMaxStepMs))
+    return bad_number("--step-ms", o.step_ms, "in [0.001, 1000] ms");
+  if (!(o.latency_us >= 0 && o.latency_us <= kMaxLatencyUs))
+    return bad_number("--latency-us", o.latency_us, "in [0, 1e6] us");
+  if (!(o.lockstep_timeout_s > 0 && o.lockstep_timeout_s <= kMaxDurationS))
+    return bad_number("--lockstep-timeout", o.lockstep_timeout_s, "in (0, 3600] s");
+  if (!(o.reply_us >= 0 && o.reply_us <= kMaxReplyUs)) return bad_number("--reply-us", o.reply_us, "in [0, 1e5] us");
   if (o.bus.empty()) {
     err << "gimbal emulate: --bus / --can needs an interface name or 'loopback'\n";
     return 2;
@@ -395,9 +417,9 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
   go.latency_ns = hal::TimeNs(std::llround(o.latency_us * 1e3));
   if (config.imu.rate_hz > 0) go.imu.rate_hz = config.imu.rate_hz;
 
-  const double seconds = o.duration >= 0 ? o.duration : sc.startup + sc.duration;
+  const double seconds = o.duration_given ? o.duration : sc.startup + sc.duration;
   const auto end = hal::TimeNs(std::llround(seconds * 1e9));
-  const double step_ms = o.step_ms > 0 ? o.step_ms : (loopback ? 0.125 : 0.25);
+  const double step_ms = o.step_given ? o.step_ms : (loopback ? 0.125 : 0.25);
   const auto step = std::max<hal::TimeNs>(1, hal::TimeNs(std::llround(step_ms * 1e6)));
   const double control_hz = config.control_rate_hz > 0 ? config.control_rate_hz : sc.control_hz;
   HoldScore score(sc.startup, seconds, control_hz);
@@ -424,7 +446,7 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
       return 3;
     }
     info.plant_seconds = double(plant.now_ns()) * 1e-9;
-    return report(o, sc, config, config_name, emu, score, info, out);
+    return report(o, sc, config, config_name, emu, score, info, out, err);
   }
 
 #ifdef GIMBAL_HAVE_SOCKETCAN
@@ -458,7 +480,7 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
   info.missed_deadlines = timer.missed_deadlines();
   info.lateness_p99_us = double(timer.lateness().percentile(0.99)) * 1e-3;
   info.lateness_max_us = double(timer.lateness().max()) * 1e-3;
-  return report(o, sc, config, config_name, emu, score, info, out);
+  return report(o, sc, config, config_name, emu, score, info, out, err);
 #else
   return 2;
 #endif

@@ -32,6 +32,24 @@ if(TARGET gimbal)
                        PASS_REGULAR_EXPRESSION "--drivers and --fd describe the built-in configuration")
   # This machine's kernel has no CAN: --can is refused with the reason and the pointer at the
   # UML harness (a kernel with vcan0 runs 0.1 s instead). The vcan run: tests/fullstack/.
+  # Numbers out of range (NaN, inf, a step that would never end) are refused with exit status 2
+  # and the option's name, before anything runs.
+  set(_expect ${PROJECT_SOURCE_DIR}/tests/cli/expect_status.cmake)
+  set(_scn ${_fs}/hover_short.toml)
+  foreach(_case "step-ms;1e-9" "step-ms;nan" "duration;-1" "duration;nan" "duration;inf" "duration;1e300"
+                "latency-us;nan" "latency-us;1e300" "lockstep-timeout;nan" "reply-us;inf")
+    list(GET _case 0 _opt)
+    list(GET _case 1 _val)
+    add_test(NAME emulate_cli_bad_${_opt}_${_val}
+             COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;emulate;--scenario;${_scn};--json;--${_opt};${_val}"
+                     -DSTATUS=2 "-DSTDERR=gimbal emulate: --${_opt} must be in " -P ${_expect})
+    set_tests_properties(emulate_cli_bad_${_opt}_${_val} PROPERTIES LABELS "emulated;cli")
+  endforeach()
+  # A failed write to stdout is reported: exit status 3, as for the candump log.
+  add_test(NAME emulate_cli_stdout_full
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;emulate;--scenario;${_scn};--json;--duration;0.05"
+                   -DSTATUS=3 "-DSTDERR=gimbal emulate: cannot write the output: " -DSTDOUT_FILE=/dev/full -P ${_expect})
+  set_tests_properties(emulate_cli_stdout_full PROPERTIES LABELS "emulated;cli")
   add_test(NAME emulate_cli_socketcan_no_can
            COMMAND gimbal emulate --can vcan0 --scenario ${_fs}/hover_short.toml --config ${_fs}/gimbal_vcan.toml --duration 0.1)
   set_tests_properties(emulate_cli_socketcan_no_can PROPERTIES LABELS "emulated;cli"
