@@ -2,6 +2,8 @@
 // gnuplot figure, progress on a terminal.
 #include "sim_command.hpp"
 
+#include "output.hpp"
+
 #include "host/can_config.hpp"
 #include "host/urdf_model.hpp"
 #include "sil/runner.hpp"
@@ -9,9 +11,12 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -150,7 +155,10 @@ bool plot(const std::string& csv, const std::string& png, const sil::RunResult& 
   for (int a = 0; a < 3; ++a)
     s << (a ? ", " : "") << "'" << csv << "' using 1:" << b + a << " skip 1 with lines title '" << "xyz"[a] << "'";
   s << "\nunset multiplot\n";
-  FILE* g = popen("gnuplot 2>&1", "w");
+  // gnuplot's messages go to stderr (stdout is the summary's); the shell exits 127 when there
+  // is no gnuplot.
+  err.flush();
+  FILE* g = popen("gnuplot 1>&2", "w");
   if (g == nullptr) {
     err << "gimbal sim: cannot start gnuplot (install gnuplot-nox)\n";
     return false;
@@ -159,10 +167,26 @@ bool plot(const std::string& csv, const std::string& png, const sil::RunResult& 
   std::fwrite(script.data(), 1, script.size(), g);
   const int status = pclose(g);
   if (status != 0) {
-    err << "gimbal sim: gnuplot failed (status " << status << "); is gnuplot-nox installed?\n";
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+      err << "gimbal sim: cannot run gnuplot (install gnuplot-nox)\n";
+    else
+      err << "gimbal sim: gnuplot failed (status " << status << ") drawing " << png << " (its message is above)\n";
     return false;
   }
   return true;
+}
+
+/// Empty if the file at path can be written (created or replaced), else why not.
+std::string unwritable(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p(path);
+  if (fs::is_directory(p, ec)) return "it is a directory";
+  if (fs::exists(p, ec)) return ::access(path.c_str(), W_OK) == 0 ? "" : std::strerror(errno);
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  if (!fs::is_directory(dir, ec)) return "the directory " + dir.string() + " does not exist";
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) return "the directory " + dir.string() + ": " + std::strerror(errno);
+  return "";
 }
 
 }  // namespace
@@ -186,12 +210,23 @@ void add_sim_command(CLI::App& app, CommandRun& run) {
       ->check(CLI::ExistingFile);
   sub->add_option("--reply-us", opt->reply_us, "With --can-config: when the drives reply after a command [us]")
       ->check(CLI::Range(0.0, 1e5))
-      ->capture_default_str();
+      ->capture_default_str()
+      ->each([opt](const std::string&) { opt->reply_us_given = true; });
   sub->add_flag("--no-progress", [opt](std::int64_t) { opt->progress = false; }, "Never show progress");
   sub->callback([opt, &run]() { run = [opt]() { return run_sim(*opt, std::cout, std::cerr); }; });
 }
 
 int run_sim(const SimOptions& o, std::ostream& out, std::ostream& err) {
+  // Contradictory options are refused, not silently resolved one way.
+  const char* conflict = nullptr;
+  if (o.compare && o.baseline) conflict = "--compare runs the baseline already; drop --baseline";
+  else if (o.compare && !o.rate_law.empty()) conflict = "--compare runs both rate laws; drop --rate-law";
+  else if (o.baseline && o.rate_law == "computed_torque") conflict = "--baseline is the pid_only rate law, not --rate-law computed_torque";
+  else if (o.reply_us_given && o.can_config.empty()) conflict = "--reply-us is the CAN path's reply delay: it needs --can-config";
+  if (conflict != nullptr) {
+    err << "gimbal sim: " << conflict << '\n';
+    return 2;
+  }
   sil::Scenario sc;
   try {
     sc = sil::load_scenario(o.scenario);
@@ -237,6 +272,12 @@ int run_sim(const SimOptions& o, std::ostream& out, std::ostream& err) {
     if (csv.empty() && !png.empty()) {
       tmp = (std::filesystem::temp_directory_path() / ("gimbal-sim-" + std::to_string(getpid()) + ".csv")).string();
       csv = tmp;
+    }
+    if (!png.empty()) {  // before the run: its minutes are not wasted on a plot that cannot be written
+      if (const std::string why = unwritable(png); !why.empty()) {
+        err << "gimbal sim: cannot write the plot " << png << ": " << why << '\n';
+        return 3;
+      }
     }
     if (!csv.empty()) {
       log.open(csv);
@@ -290,6 +331,7 @@ int run_sim(const SimOptions& o, std::ostream& out, std::ostream& err) {
           << " deg (" << std::setprecision(3) << rm << "x lower)\n";
     }
   }
+  if (!output_written(out, err, "sim")) return 3;
   return met ? 0 : 1;
 }
 

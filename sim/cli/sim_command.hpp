@@ -25,12 +25,13 @@ struct SimOptions {
   bool progress = true;  ///< on a terminal only
   std::string can_config;  ///< gimbal.toml: run through the whole CAN stack, empty: plain SIL
   double reply_us = 100;   ///< CAN path: the drives' reply delay [us]
+  bool reply_us_given = false;  ///< set by the parser: --reply-us given (refused without can_config)
 };
 
 void add_sim_command(CLI::App& app, CommandRun& run);
 
 /// Exit status: 0 ran and met the scenario's expectations, 1 ran and missed one, 2 the scenario
-/// or its model is bad, 3 the log or plot could not be written.
+/// or its model is bad, 3 the log, plot or stdout could not be written.
 int run_sim(const SimOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace gimbal::cli

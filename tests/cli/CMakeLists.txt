@@ -31,3 +31,32 @@ if(TARGET gimbal)
   target_compile_definitions(test_cli_model PRIVATE GIMBAL_CLI_EXE="$<TARGET_FILE:gimbal>")
 endif()
 gimbal_cli_driver_uninstrumented(test_cli_model)
+
+# `gimbal sim`: output that cannot be written is reported with exit status 3 and the true
+# reason: stdout on a full device, a plot in a directory that does not exist (refused before
+# the run, not blamed on gnuplot).
+if(TARGET gimbal)
+  set(_expect ${CMAKE_CURRENT_SOURCE_DIR}/expect_status.cmake)
+  set(_scn ${PROJECT_SOURCE_DIR}/tests/fullstack/hover_short.toml)
+  add_test(NAME sim_cli_stdout_full
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};--json;--no-progress"
+                   -DSTATUS=3 "-DSTDERR=gimbal sim: cannot write the output: " -DSTDOUT_FILE=/dev/full -P ${_expect})
+  add_test(NAME sim_cli_plot_unwritable
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};--plot;/nonexistent/x.png"
+                   -DSTATUS=3 "-DSTDERR=gimbal sim: cannot write the plot /nonexistent/x.png: the directory /nonexistent does not exist"
+                   -P ${_expect})
+  set_tests_properties(sim_cli_stdout_full sim_cli_plot_unwritable PROPERTIES LABELS cli)
+endif()
+
+# `gimbal sim`: contradictory options are refused (exit status 2), not resolved silently.
+if(TARGET gimbal)
+  set(_n 0)
+  foreach(_case "--compare;--baseline" "--compare;--rate-law;pid_only" "--baseline;--rate-law;computed_torque"
+                "--reply-us;50")
+    math(EXPR _n "${_n} + 1")
+    add_test(NAME sim_cli_conflict_${_n}
+             COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};${_case}"
+                     -DSTATUS=2 "-DSTDERR=gimbal sim: --" -P ${_expect})
+    set_tests_properties(sim_cli_conflict_${_n} PROPERTIES LABELS cli)
+  endforeach()
+endif()
