@@ -3,17 +3,23 @@
 #include "host/urdf_model.hpp"
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
+#include <locale>
 #include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace gimbal::host {
 namespace {
@@ -43,6 +49,104 @@ urdf::ModelInterfaceSharedPtr parse(const std::string& xml, const std::string& s
                      (capture.messages.empty() ? std::string() : ": " + capture.messages));
   }
   return model;
+}
+
+// An attribute value for a message: quoted, control characters and quotes escaped.
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(u));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// A number as urdfdom reads one (classic locale, the whole text), and finite.
+bool read_number(const std::string& text, double& out) {
+  std::istringstream in(text);
+  in.imbue(std::locale::classic());
+  double x = 0;
+  in >> x;
+  if (in.fail() || !in.eof() || !std::isfinite(x)) return false;
+  out = x;
+  return true;
+}
+
+// What the URDF of one link's <inertial> says, read independently of urdfdom.
+struct XmlInertial {
+  double mass = 0;
+  std::array<double, 6> inertia{};  // ixx ixy ixz iyy iyz izz
+};
+
+constexpr std::array<const char*, 6> kInertiaAttributes = {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"};
+
+// Reads <inertial> strictly; returns the reason it cannot be used, or "" when it can.
+std::string read_inertial(const TiXmlElement& e, XmlInertial& out) {
+  if (const TiXmlElement* origin = e.FirstChildElement("origin")) {
+    for (const char* attribute : {"xyz", "rpy"}) {
+      const char* value = origin->Attribute(attribute);
+      if (!value) continue;  // urdfdom's default: zero
+      std::istringstream words{std::string(value)};
+      std::string word;
+      int count = 0;
+      bool numbers = true;
+      double x = 0;
+      while (words >> word) {
+        ++count;
+        numbers = numbers && read_number(word, x);
+      }
+      if (!numbers || count != 3)
+        return std::string("origin ") + attribute + " " + quoted(value) + " is not three numbers";
+    }
+  }
+  const TiXmlElement* mass = e.FirstChildElement("mass");
+  if (!mass) return "no <mass> element";
+  const char* mass_value = mass->Attribute("value");
+  if (!mass_value) return "<mass> has no value attribute";
+  if (!read_number(mass_value, out.mass)) return std::string("mass value ") + quoted(mass_value) + " is not a number";
+  const TiXmlElement* inertia = e.FirstChildElement("inertia");
+  if (!inertia) return "no <inertia> element";
+  for (std::size_t k = 0; k < kInertiaAttributes.size(); ++k) {
+    const char* value = inertia->Attribute(kInertiaAttributes[k]);
+    if (!value) return std::string("<inertia> has no ") + kInertiaAttributes[k] + " attribute";
+    if (!read_number(value, out.inertia[k]))
+      return std::string("inertia ") + kInertiaAttributes[k] + " " + quoted(value) + " is not a number";
+  }
+  return "";
+}
+
+// urdfdom drops an <inertial> it cannot read and still returns the model (for a link merged
+// by a fixed joint that silently loses its mass). Re-reads every link's <inertial> from the
+// XML, refuses one that is not well-formed, and checks urdfdom read the same numbers.
+void check_inertials(const std::string& xml, const urdf::ModelInterface& model, const std::string& source) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (!robot) throw ModelError(source + ": not a valid URDF model: cannot re-read the XML");
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const TiXmlElement* e = l->FirstChildElement("inertial");
+    if (!e) continue;
+    const char* name_attribute = l->Attribute("name");
+    const std::string name = name_attribute ? name_attribute : "";
+    XmlInertial x;
+    const std::string why = read_inertial(*e, x);
+    if (!why.empty()) throw ModelError(source + ": link '" + name + "': <inertial>: " + why);
+    const urdf::LinkConstSharedPtr link = model.getLink(name);
+    const urdf::InertialSharedPtr in = link ? link->inertial : nullptr;
+    const std::array<double, 6> read =
+        in ? std::array<double, 6>{in->ixx, in->ixy, in->ixz, in->iyy, in->iyz, in->izz} : std::array<double, 6>{};
+    if (!in || in->mass != x.mass || read != x.inertia)
+      throw ModelError(source + ": link '" + name + "': <inertial>: not read by the URDF parser (urdfdom)");
+  }
 }
 
 SE3<double> to_se3(const urdf::Pose& pose) {
@@ -88,7 +192,8 @@ class Builder {
 
     // Path root -> tool.
     std::vector<urdf::LinkConstSharedPtr> path;
-    for (urdf::LinkConstSharedPtr l = tool; l; l = l->getParent()) path.insert(path.begin(), l);
+    for (urdf::LinkConstSharedPtr l = tool; l; l = l->getParent()) path.push_back(l);
+    std::reverse(path.begin(), path.end());
     std::set<std::string> on_path;
     for (const auto& l : path) on_path.insert(l->name);
 
@@ -192,11 +297,18 @@ class Builder {
     return top.front();
   }
 
-  void collect_leaves(const urdf::LinkConstSharedPtr& l, int depth,
-                      std::vector<std::pair<int, urdf::LinkConstSharedPtr>>& out) const {
-    if (l->child_links.empty()) out.emplace_back(depth, l);
-    for (const auto& c : l->child_links)
-      collect_leaves(c, depth + (c->parent_joint->type == urdf::Joint::FIXED ? 0 : 1), out);
+  // Iterative (explicit stack, depth-first, children in order): a chain of many thousands of
+  // fixed links must not overflow the call stack.
+  static void collect_leaves(const urdf::LinkConstSharedPtr& root, int depth,
+                             std::vector<std::pair<int, urdf::LinkConstSharedPtr>>& out) {
+    std::vector<std::pair<int, urdf::LinkConstSharedPtr>> stack{{depth, root}};
+    while (!stack.empty()) {
+      const auto [d, l] = std::move(stack.back());
+      stack.pop_back();
+      if (l->child_links.empty()) out.emplace_back(d, l);
+      for (auto c = l->child_links.rbegin(); c != l->child_links.rend(); ++c)
+        stack.emplace_back(d + ((*c)->parent_joint->type == urdf::Joint::FIXED ? 0 : 1), *c);
+    }
   }
 
   void check_moving_joint(const urdf::Joint& j) const {
@@ -224,35 +336,46 @@ class Builder {
   }
 
   // Adds link (at ref_to_link in the body's reference frame) and every link hanging off it
-  // by fixed joints outside the base-to-tool path.
-  void merge_link(Body& body, const urdf::Link& link, const SE3<double>& ref_to_link,
+  // by fixed joints outside the base-to-tool path. Iterative, like collect_leaves.
+  void merge_link(Body& body, const urdf::Link& top, const SE3<double>& top_in_ref,
                   const std::set<std::string>& on_path) const {
-    body.links.push_back(link.name);
-    if (link.inertial) {
-      const urdf::Inertial& in = *link.inertial;
-      const SE3<double> frame = ref_to_link * to_se3(in.origin);
-      Mat3<double> I;
-      I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-      if (!std::isfinite(in.mass) || !I.allFinite() || !finite(frame)) fail_link(link.name, "inertial is not finite");
-      if (in.mass < 0) fail_link(link.name, "negative mass");
-      if (in.mass > 0 || !I.isZero()) {
-        body.has_inertial = true;
-        if (!(in.mass > 0)) fail_link(link.name, "zero mass");
-        const Eigen::SelfAdjointEigenSolver<Mat3<double>> es(I);
-        // A single link may be a point mass; the merged moving body must be definite.
-        if (es.eigenvalues().minCoeff() < -1e-12 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff()))
-          fail_link(link.name, "inertia tensor is not positive semi-definite (eigenvalues " +
-                                   vec_string(es.eigenvalues()) + ")");
-        body.add(in.mass, frame.p, frame.R * I * frame.R.transpose());
+    std::vector<std::pair<const urdf::Link*, SE3<double>>> stack{{&top, top_in_ref}};
+    while (!stack.empty()) {
+      const urdf::Link& link = *stack.back().first;
+      const SE3<double> ref_to_link = stack.back().second;
+      stack.pop_back();
+      merge_inertial(body, link, ref_to_link);
+      for (auto it = link.child_links.rbegin(); it != link.child_links.rend(); ++it) {
+        const urdf::Link& c = **it;
+        if (on_path.count(c.name)) continue;
+        const urdf::Joint& j = *c.parent_joint;
+        if (j.type != urdf::Joint::FIXED)
+          throw ModelError(source_ + ": not a chain: link '" + link.name + "' branches into link '" + c.name +
+                           "' through the moving joint '" + j.name + "' off the base-to-tool path");
+        stack.emplace_back(&c, ref_to_link * to_se3(j.parent_to_joint_origin_transform));
       }
     }
-    for (const auto& c : link.child_links) {
-      if (on_path.count(c->name)) continue;
-      const urdf::Joint& j = *c->parent_joint;
-      if (j.type != urdf::Joint::FIXED)
-        throw ModelError(source_ + ": not a chain: link '" + link.name + "' branches into link '" + c->name +
-                         "' through the moving joint '" + j.name + "' off the base-to-tool path");
-      merge_link(body, *c, ref_to_link * to_se3(j.parent_to_joint_origin_transform), on_path);
+  }
+
+  // Adds one link's own inertial (at ref_to_link in the body's reference frame).
+  void merge_inertial(Body& body, const urdf::Link& link, const SE3<double>& ref_to_link) const {
+    body.links.push_back(link.name);
+    if (!link.inertial) return;
+    const urdf::Inertial& in = *link.inertial;
+    const SE3<double> frame = ref_to_link * to_se3(in.origin);
+    Mat3<double> I;
+    I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    if (!std::isfinite(in.mass) || !I.allFinite() || !finite(frame)) fail_link(link.name, "inertial is not finite");
+    if (in.mass < 0) fail_link(link.name, "negative mass");
+    if (in.mass > 0 || !I.isZero()) {
+      body.has_inertial = true;
+      if (!(in.mass > 0)) fail_link(link.name, "zero mass");
+      const Eigen::SelfAdjointEigenSolver<Mat3<double>> es(I);
+      // A single link may be a point mass; the merged moving body must be definite.
+      if (es.eigenvalues().minCoeff() < -1e-12 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff()))
+        fail_link(link.name, "inertia tensor is not positive semi-definite (eigenvalues " +
+                                 vec_string(es.eigenvalues()) + ")");
+      body.add(in.mass, frame.p, frame.R * I * frame.R.transpose());
     }
   }
 
@@ -284,8 +407,29 @@ class Builder {
 
 }  // namespace
 
+namespace {
+// Each urdfdom link owns its children: freeing the model from the root would destroy a long
+// chain with one nested destructor call per link (a stack overflow at some 10^5 links).
+// Cutting those edges first leaves every link owned by the model's map alone: freed flat.
+class FlatRelease {
+ public:
+  explicit FlatRelease(urdf::ModelInterface& model) : model_(model) {}
+  ~FlatRelease() {
+    for (auto& named : model_.links_)
+      if (named.second) named.second->child_links.clear();
+  }
+  FlatRelease(const FlatRelease&) = delete;
+  FlatRelease& operator=(const FlatRelease&) = delete;
+
+ private:
+  urdf::ModelInterface& model_;
+};
+}  // namespace
+
 UrdfChain load_urdf_string(const std::string& xml, const std::string& tool_link, const std::string& source) {
   urdf::ModelInterfaceSharedPtr model = parse(xml, source);
+  const FlatRelease release(*model);  // declared after model: runs before model is freed
+  check_inertials(xml, *model, source);
   return Builder(*model, source).build(tool_link);
 }
 

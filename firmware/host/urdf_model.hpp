@@ -42,6 +42,10 @@ struct UrdfChain {
 /// empty, the leaf with the most moving joints above it (it must be unique). Links hanging
 /// off the base-to-tool path by fixed joints are merged into their parent; a branch with a
 /// moving joint off that path (including links past a tool named mid-chain) is an error.
+/// Every link's <inertial> is re-read from the XML (urdfdom drops one it cannot read, which
+/// on a fixed payload would silently lose its mass): a missing or non-numeric mass, inertia
+/// or origin value is refused ("link 'cam': <inertial>: mass value \"0,5\" is not a number").
+/// The tree walks are iterative: a chain of any length loads without deep recursion.
 /// \throws ModelError naming the file, link or joint and the reason.
 UrdfChain load_urdf_file(const std::string& path, const std::string& tool_link = "");
 /// The same for URDF text in memory.

@@ -7,7 +7,12 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <pthread.h>
+
+#include <chrono>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 using gimbal::host::load_urdf_file;
 using gimbal::host::load_urdf_string;
@@ -192,4 +197,120 @@ TEST(UrdfModelErrors, NamedToolAndMissingFile) {
     EXPECT_NE(std::string(e.what()).find("not a chain: link 'base' branches into link 'b'"), std::string::npos)
         << e.what();
   }
+}
+
+namespace {
+
+// base -j1 (revolute)-> arm -f (fixed)-> cam: cam is a payload merged into arm.
+std::string payload_robot(const std::string& arm_inertial, const std::string& cam_inertial) {
+  return robot(make_link("base", inertial(1.0, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) + make_link("arm", arm_inertial) +
+               make_link("cam", cam_inertial) + make_joint("j1", "revolute", "base", "arm", "0 0 -0.05", "0 1 0") +
+               make_joint("f", "fixed", "arm", "cam", "0.1 0 0", "0 0 1", ""));
+}
+
+const std::string kGoodInertial =
+    "<inertial><origin xyz=\"0 0 -0.01\" rpy=\"0 0 0\"/><mass value=\"0.5\"/>"
+    "<inertia ixx=\"1e-3\" iyy=\"1e-3\" izz=\"1e-3\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial>";
+
+std::string replaced(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  if (at == std::string::npos) throw std::logic_error("no '" + from + "' in the text");
+  return s.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+// urdfdom drops an <inertial> it cannot read and still returns the model; on a fixed payload
+// that silently lost the payload's mass. Each bad attribute is refused by file, link and value.
+TEST(UrdfModelErrors, UnreadableInertialIsRefusedOnFixedAndMovingLinks) {
+  const auto good = load_urdf_string(payload_robot(kGoodInertial, kGoodInertial));
+  ASSERT_EQ(good.joints(), 1);
+  EXPECT_DOUBLE_EQ(good.mass[0], 1.0);  // arm + cam
+  struct Bad {
+    std::string from, to, message;
+  };
+  const std::vector<Bad> bad{
+      {"value=\"0.5\"", "value=\"0,5\"", "<inertial>: mass value \"0,5\" is not a number"},
+      {"value=\"0.5\"", "value=\"nan\"", "mass value \"nan\" is not a number"},
+      {"value=\"0.5\"", "value=\"inf\"", "mass value \"inf\" is not a number"},
+      {"value=\"0.5\"", "value=\"heavy\"", "mass value \"heavy\" is not a number"},
+      {"value=\"0.5\"", "value=\"\"", "mass value \"\" is not a number"},
+      {"value=\"0.5\"", "value=\"0.5 \"", "mass value \"0.5 \" is not a number"},
+      {"<mass value=\"0.5\"/>", "<mass/>", "<mass> has no value attribute"},
+      {"<mass value=\"0.5\"/>", "", "no <mass> element"},
+      {"ixx=\"1e-3\"", "ixx=\"1e-3x\"", "inertia ixx \"1e-3x\" is not a number"},
+      {"iyz=\"0\"", "iyz=\"nan\"", "inertia iyz \"nan\" is not a number"},
+      {"izz=\"1e-3\"", "", "<inertia> has no izz attribute"},
+      {"xyz=\"0 0 -0.01\"", "xyz=\"0 0\"", "origin xyz \"0 0\" is not three numbers"},
+      {"rpy=\"0 0 0\"", "rpy=\"0 0 x\"", "origin rpy \"0 0 x\" is not three numbers"},
+  };
+  for (const auto& b : bad) {
+    const std::string broken = replaced(kGoodInertial, b.from, b.to);
+    SCOPED_TRACE(broken);
+    expect_error(payload_robot(kGoodInertial, broken), "bad.urdf: link 'cam': ", b.message);  // fixed payload
+    expect_error(payload_robot(broken, kGoodInertial), "bad.urdf: link 'arm': ", b.message);  // moving link
+  }
+}
+
+namespace {
+
+// base -j1-> l0 -fixed-> l1 -fixed-> ... -fixed-> l<n>: one moving joint, n fixed ones.
+std::string deep_fixed_chain(int n) {
+  const std::string in = "<inertial><mass value=\"0.001\"/><inertia ixx=\"1e-6\" iyy=\"1e-6\" izz=\"1e-6\" "
+                         "ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial>";
+  std::string s = "<robot name=\"deep\"><link name=\"base\"/><link name=\"l0\">" + in +
+                  "</link><joint name=\"j1\" type=\"continuous\"><parent link=\"base\"/><child link=\"l0\"/>"
+                  "<axis xyz=\"0 0 1\"/></joint>";
+  for (int i = 1; i <= n; ++i) {
+    const std::string l = "l" + std::to_string(i), p = "l" + std::to_string(i - 1);
+    s += "<link name=\"" + l + "\">" + in + "</link><joint name=\"f" + std::to_string(i) +
+         "\" type=\"fixed\"><parent link=\"" + p + "\"/><child link=\"" + l +
+         "\"/><origin xyz=\"0 0 0.001\"/></joint>";
+  }
+  return s + "</robot>";
+}
+
+struct DeepLoad {
+  std::string xml, error;
+  int joints = 0;
+  std::string tool;
+  double mass = 0;
+};
+
+void* load_deep(void* arg) {
+  auto& d = *static_cast<DeepLoad*>(arg);
+  try {
+    const auto chain = load_urdf_string(d.xml);
+    d.joints = chain.joints();
+    d.tool = chain.tool_link;
+    d.mass = chain.mass.empty() ? 0.0 : chain.mass[0];
+  } catch (const std::exception& e) {
+    d.error = e.what();
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+// The tree walks (finding the tool, merging fixed links) and freeing urdfdom's model are
+// iterative: 30,000 fixed links load on a 1 MiB stack, where one call frame per link would
+// overflow it (the probe's 300,000-link chain crashed the default 8 MiB one).
+TEST(UrdfModel, DeepFixedChainLoadsOnASmallStack) {
+  constexpr int kFixed = 30000;
+  DeepLoad d;
+  d.xml = deep_fixed_chain(kFixed);
+  pthread_attr_t attr;
+  ASSERT_EQ(pthread_attr_init(&attr), 0);
+  ASSERT_EQ(pthread_attr_setstacksize(&attr, std::size_t{1} << 20), 0);
+  pthread_t thread;
+  const auto start = std::chrono::steady_clock::now();
+  ASSERT_EQ(pthread_create(&thread, &attr, load_deep, &d), 0);
+  ASSERT_EQ(pthread_join(thread, nullptr), 0);
+  pthread_attr_destroy(&attr);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(d.error, "");
+  EXPECT_EQ(d.joints, 1);
+  EXPECT_EQ(d.tool, "l" + std::to_string(kFixed));
+  EXPECT_NEAR(d.mass, 0.001 * (kFixed + 1), 1e-9);
+  EXPECT_LT(seconds, 10.0);  // linear: the path is built without quadratic inserts
 }
