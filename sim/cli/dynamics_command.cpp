@@ -143,7 +143,7 @@ template <int N> int serve(const host::UrdfChain& chain, std::istream& in, std::
   long line_no = 0;
   bool failed = false;
   const auto fail = [&](const std::string& message) {
-    err << "gimbal dynamics: line " << line_no << ": " << message << '\n' << std::flush;
+    err << "gimbal dynamics: line " << line_no << ": " << one_line(message) << '\n' << std::flush;
     failed = true;
   };
   while (std::getline(in, line)) {

@@ -1,6 +1,8 @@
 #include "json_fields.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace gimbal::cli {
@@ -24,8 +26,33 @@ std::string describe(const nlohmann::json& j) {
   }
 }
 
-std::string field_path(const std::string& prefix, const char* key) {
-  return prefix.empty() ? std::string(key) : prefix + "." + key;
+std::string key_text(const std::string& key) {
+  bool plain = !key.empty();
+  for (const char c : key)
+    plain = plain && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+  if (plain) return key;
+  // JSON-escaped, ASCII only (control characters, quotes, NUL, non-ASCII as \uXXXX).
+  return nlohmann::json(key).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace);
+}
+
+std::string field_path(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key_text(key) : prefix + "." + key_text(key);
+}
+
+std::string one_line(const std::string& message) {
+  std::string out;
+  out.reserve(message.size());
+  for (const char c : message) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(u));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 void require_object(const nlohmann::json& j, const std::string& field) {
@@ -43,7 +70,7 @@ void reject_unknown_keys(const nlohmann::json& obj, const std::string& prefix,
     if (ok) continue;
     std::string list;
     for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-    throw FieldError(field_path(prefix, item.key().c_str()), "unknown key (expected one of " + list + ")");
+    throw FieldError(field_path(prefix, item.key()), "unknown key (expected one of " + list + ")");
   }
 }
 

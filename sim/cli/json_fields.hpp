@@ -26,8 +26,16 @@ class FieldError : public std::runtime_error {
 /// "a string", "null", "an object", "an array of 5", "a boolean", "a number".
 std::string describe(const nlohmann::json& j);
 
-/// The member path of key in the object at prefix: "twist" in "base" -> "base.twist".
-std::string field_path(const std::string& prefix, const char* key);
+/// A key as messages show it: itself when it is a non-empty run of letters, digits and '_';
+/// otherwise JSON-escaped in double quotes, ASCII only ("\"a\\nb\"", "\"\\u0000\"", "\"\"").
+std::string key_text(const std::string& key);
+
+/// The member path of key in the object at prefix: "twist" in "base" -> "base.twist"; a key
+/// that is not plain is shown by key_text: base."\u0000x".
+std::string field_path(const std::string& prefix, const std::string& key);
+
+/// message with each control character (newline, NUL, ...) as \xNN: one line of text.
+std::string one_line(const std::string& message);
 
 /// Throws FieldError(field, "expected an object, got ...") unless j is an object.
 void require_object(const nlohmann::json& j, const std::string& field);

@@ -571,6 +571,35 @@ TEST(DynamicsCliErrors, UnknownToolLinkExitsTwo) {
   EXPECT_NE(r.err.find("no_such_link"), std::string::npos) << r.err;
 }
 
+// A key with a newline, a NUL or nothing in it is shown JSON-escaped in quotes: each message
+// stays one line "gimbal dynamics: line K: ..." and names the key.
+TEST(DynamicsCliErrors, OddKeysAreEscapedInOneLineMessages) {
+  const std::vector<std::pair<std::string, std::string>> bad{
+      {R"({"q":[0.3],"\u0000":1})", R"(field '"\u0000"': unknown key (expected one of q, qd)"},
+      {R"({"q":[0.3],"\u00ff\n":1})", R"(field '"\u00ff\n"': unknown key)"},
+      {R"({"q":[0.3],"a\nb":1})", R"(field '"a\nb"': unknown key)"},
+      {R"({"q":[0.3],"":1})", R"(field '""': unknown key)"},
+      {R"({"q":[0.3],"it's":1})", R"(field '"it's"': unknown key)"},
+      {R"({"q":[0.3],"\"\\":1})", R"(field '"\"\\"': unknown key)"},
+      {R"({"q":[0.3],"base":{"\u0000x":1}})", R"(field 'base."\u0000x"': unknown key (expected one of position)"},
+      {R"({"q":[0.3],"base":{"":1}})", R"(field 'base.""': unknown key)"},
+      {R"({"q":[0.3],"qdot":1})", R"(field 'qdot': unknown key)"},  // plain keys as before
+  };
+  std::string input;
+  for (const auto& b : bad) input += b.first + "\n";
+  const Result r = run_dynamics(kPendulum, input);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.out, "");
+  const auto errors = split_lines(r.err);
+  ASSERT_EQ(errors.size(), bad.size()) << r.err;
+  for (std::size_t k = 0; k < errors.size(); ++k) {
+    const std::string prefix = "gimbal dynamics: line " + std::to_string(k + 1) + ": ";
+    EXPECT_EQ(errors[k].rfind(prefix, 0), 0u) << errors[k];
+    EXPECT_NE(errors[k].find(bad[k].second), std::string::npos) << errors[k] << "\nexpected: " << bad[k].second;
+    EXPECT_EQ(errors[k].find('\0'), std::string::npos) << errors[k];
+  }
+}
+
 namespace {
 // A straight chain of n revolute joints about alternating axes, each link 1 kg.
 std::string chain_urdf(int n) {
