@@ -190,7 +190,7 @@ int run_dynamics(const DynamicsOptions& options, std::istream& in, std::ostream&
   try {
     chain = host::load_urdf_file(options.model, options.tool);
   } catch (const host::ModelError& e) {
-    err << "gimbal dynamics: " << e.what() << '\n';
+    err << "gimbal dynamics: " << one_line(e.what()) << '\n';  // a link name may hold a newline
     return 2;
   }
   switch (chain.joints()) {

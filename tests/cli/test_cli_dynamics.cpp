@@ -600,6 +600,21 @@ TEST(DynamicsCliErrors, OddKeysAreEscapedInOneLineMessages) {
   }
 }
 
+// A model error naming a link whose name holds a newline is still one line.
+TEST(DynamicsCliErrors, ModelErrorWithANewlineInANameIsOneLine) {
+  TempDir dir;
+  const fs::path p = dir.write(
+      "nl.urdf",
+      "<robot name=\"r\"><link name=\"base\"/><link name=\"arm&#10;x\"><inertial><mass value=\"0,5\"/>"
+      "<inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>"
+      "<joint name=\"j\" type=\"continuous\"><parent link=\"base\"/><child link=\"arm&#10;x\"/>"
+      "<axis xyz=\"0 0 1\"/></joint></robot>");
+  const Result r = run_dynamics(p.string(), "{\"q\":[0]}\n");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(split_lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("link 'arm\\x0ax': <inertial>: mass value \"0,5\" is not a number"), std::string::npos) << r.err;
+}
+
 namespace {
 // A straight chain of n revolute joints about alternating axes, each link 1 kg.
 std::string chain_urdf(int n) {
