@@ -144,7 +144,7 @@ template <int N> int serve(const host::UrdfChain& chain, std::istream& in, std::
   long line_no = 0;
   bool failed = false;
   const auto fail = [&](const std::string& message) {
-    err << "gimbal dynamics: line " << line_no << ": " << message << '\n' << std::flush;
+    err << "gimbal dynamics: line " << line_no << ": " << one_line(message) << '\n' << std::flush;
     failed = true;
   };
   while (std::getline(in, line)) {
@@ -189,7 +189,7 @@ int run_dynamics(const DynamicsOptions& options, std::istream& in, std::ostream&
   try {
     chain = host::load_urdf_file(options.model, options.tool);
   } catch (const host::ModelError& e) {
-    err << "gimbal dynamics: " << e.what() << '\n';
+    err << "gimbal dynamics: " << one_line(e.what()) << '\n';  // a link name may hold a newline
     return 2;
   }
   switch (chain.joints()) {
