@@ -37,7 +37,7 @@ gimbal_cli_driver_uninstrumented(test_cli_model)
 # the run, not blamed on gnuplot).
 if(TARGET gimbal)
   set(_expect ${CMAKE_CURRENT_SOURCE_DIR}/expect_status.cmake)
-  set(_scn ${PROJECT_SOURCE_DIR}/tests/fullstack/hover_short.toml)
+  set(_scn ${CMAKE_CURRENT_SOURCE_DIR}/tiny_run.toml)  # 0.2 s simulated: quick under the sanitizers
   add_test(NAME sim_cli_stdout_full
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};--json;--no-progress"
                    -DSTATUS=3 "-DSTDERR=gimbal sim: cannot write the output: " -DSTDOUT_FILE=/dev/full -P ${_expect})
