@@ -17,6 +17,11 @@ function(gimbal_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main gimbal_core gimbal_warnings ${T_LIBS})
   target_compile_definitions(${name} PRIVATE GIMBAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Cross-built (aarch64 under qemu): the typed core suites run the product's size in both
+  # scalars, not every N (the host's release build does; CI's time is tight).
+  if(CMAKE_CROSSCOMPILING)
+    target_compile_definitions(${name} PRIVATE GIMBAL_TEST_PRODUCT_SIZES=1)
+  endif()
   # Test executables are optimised for build time (-O1: the typed suites instantiate every
   # algorithm for float and double and many N; at -O3 they dominated CI). The product code is
   # still built and run at -O3 by the benchmarks, the CLI and the SIL.

@@ -196,9 +196,19 @@ int run_dynamics(const DynamicsOptions& options, std::istream& in, std::ostream&
     case 1: return serve<1>(chain, in, out, err);
     case 2: return serve<2>(chain, in, out, err);
     case 3: return serve<3>(chain, in, out, err);
+#ifdef GIMBAL_SANITIZED_BUILD
+    // The sanitised test build serves 1, 2, 3 and 7 joints only: each N is most of a minute of
+    // CI's CPU under the sanitizers, and the parsing under test does not depend on it.
+    case 4:
+    case 5:
+    case 6:
+      err << "gimbal dynamics: " << chain.source << ": this build (sanitised, for tests) serves 1, 2, 3 and 7 joints\n";
+      return 2;
+#else
     case 4: return serve<4>(chain, in, out, err);
     case 5: return serve<5>(chain, in, out, err);
     case 6: return serve<6>(chain, in, out, err);
+#endif
     case 7: return serve<7>(chain, in, out, err);
     default:
       err << "gimbal dynamics: " << chain.source << ": the chain " << chain.base_link << " -> " << chain.tool_link

@@ -210,10 +210,15 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
     j["imu"] = {{"node", int(config.imu.node_id)},
                 {"raw_imu_transfers", emu.imu().raw_imu_transfers()},
                 {"node_status_transfers", emu.imu().node_status_transfers()},
-                {"frames", emu.imu().counters().tx_frames}};
+                {"frames", emu.imu().counters().tx_frames},
+                {"refused_by_bus", emu.imu().counters().tx_failed}};
     j["emulator"] = {{"rx_frames", emu.counters().rx_frames},
                      {"unclaimed", emu.counters().unclaimed},
                      {"unreachable", emu.counters().unreachable}};
+    if (emu.delay_line().latency_ns() > 0)
+      // --latency-us: a device's send into a full line counts in its refused_by_bus; these are
+      // the frames the bus refused when their time came, and those still held at the end.
+      j["delay_line"] = {{"refused_by_bus_when_due", emu.delay_line().refused()}, {"held_at_end", emu.delay_line().held()}};
     if (info.have_bus)
       j["socket"] = {{"tx_frames", info.bus.tx_frames},
                      {"tx_dropped", info.bus.tx_dropped},
@@ -252,7 +257,10 @@ int report(const EmulateOptions& o, const sil::Scenario& sc, const Config& confi
   }
   const auto& ic = emu.imu().counters();
   out << "  imu     node " << int(config.imu.node_id) << ": RawIMU " << emu.imu().raw_imu_transfers() << " transfers, NodeStatus "
-      << emu.imu().node_status_transfers() << ", " << ic.tx_frames << " frames\n";
+      << emu.imu().node_status_transfers() << ", " << ic.tx_frames << " frames, refused by the bus " << ic.tx_failed << '\n';
+  if (emu.delay_line().latency_ns() > 0)
+    out << "  delay   refused by the bus when due " << emu.delay_line().refused() << ", held at the end "
+        << emu.delay_line().held() << '\n';
   out << "  bus     received " << emu.counters().rx_frames << ", unclaimed " << emu.counters().unclaimed << '\n';
   if (info.lockstep)
     out << "  lockstep " << info.periods << " periods, syncs sent " << info.port.syncs_sent << " (resent " << info.resent_syncs

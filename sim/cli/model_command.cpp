@@ -131,10 +131,19 @@ std::string model_header(const std::string& urdf_path, const std::string& tool_l
     case 1: return header_for<1>(chain, urdf_path, name);
     case 2: return header_for<2>(chain, urdf_path, name);
     case 3: return header_for<3>(chain, urdf_path, name);
+#ifdef GIMBAL_SANITIZED_BUILD
+    // The sanitised test build generates 1 to 3 joints only (CI's CPU; the release build all).
+    case 4:
+    case 5:
+    case 6:
+    case 7:
+      throw std::runtime_error(urdf_path + ": this build (sanitised, for tests) generates models of 1 to 3 joints");
+#else
     case 4: return header_for<4>(chain, urdf_path, name);
     case 5: return header_for<5>(chain, urdf_path, name);
     case 6: return header_for<6>(chain, urdf_path, name);
     case 7: return header_for<7>(chain, urdf_path, name);
+#endif
     default:
       throw std::runtime_error(urdf_path + ": " + std::to_string(chain.joints()) +
                                " moving joints; generated models cover 1 to 7");

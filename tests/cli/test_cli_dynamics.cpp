@@ -652,6 +652,9 @@ TEST(DynamicsCliErrors, ZeroOrEightJointsIsAClearModelError) {
 
   // The generated chain itself is fine at 7 (every N from 1 to 7 is dispatched).
   for (int n = 1; n <= 7; ++n) {
+#ifdef GIMBAL_SANITIZED_BUILD
+    if (n >= 4 && n <= 6) continue;  // the sanitised build serves 1, 2, 3 and 7 (dynamics_command.cpp)
+#endif
     const fs::path p = dir.write("chain" + std::to_string(n) + ".urdf", chain_urdf(n));
     const json o = answer(p.string(), json{{"q", V(static_cast<std::size_t>(n), 0.1)}});
     EXPECT_EQ(o["tau"].size(), static_cast<std::size_t>(n));

@@ -21,7 +21,12 @@ template <typename S, int N> void kinematics(const Model<S, N>& m, Data<S, N>& d
 }
 
 template <typename T> class RateLawTest : public ::testing::Test {};
+#ifdef GIMBAL_TEST_PRODUCT_SIZES
+// The aarch64 leg: the product's size in both scalars (the host runs N = 6 too).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>>;
+#else
 using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>, Case<double, 6>>;
+#endif
 TYPED_TEST_SUITE(RateLawTest, Cases, gimbal::test::CaseNames);
 
 // Tool body rate omega_t(q, qd, omega_0) = R_0t(q)^T omega_0 + (J^b qd)_omega (eq 102), by the

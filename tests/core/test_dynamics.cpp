@@ -52,11 +52,11 @@ template <typename S> BaseMotion<S> resting(const SE3<S>& pose) {
 }
 
 template <typename C> class Dynamics : public ::testing::Test {};
-#ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
-// product's); the release build runs the list below (each (scalar, N) pair costs about half a
-// minute of CPU to compile, more under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>>;
+#ifdef GIMBAL_TEST_PRODUCT_SIZES
+// The aarch64 leg (GIMBAL_TEST_PRODUCT_SIZES) runs the product's size in both scalars: what it
+// checks is the other architecture (FMA contraction, NEON packets, alignment), not every N,
+// which this host's release build runs (each (scalar, N) pair costs CPU time to compile).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>>;
 #else
 // Both scalars at the product's size, and the extremes N = 1 (no off-diagonal M, no carry
 // between joints) and N = 7 (the largest chain) once each; the random chains are

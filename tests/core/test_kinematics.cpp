@@ -74,11 +74,11 @@ template <int N> struct ToolFrameScrews {
 };
 
 template <typename C> class Kinematics : public ::testing::Test {};
-#ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
-// product's); the release build runs the list below (each (scalar, N) pair costs CPU time to
-// compile, more under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>>;
+#ifdef GIMBAL_TEST_PRODUCT_SIZES
+// The aarch64 leg (GIMBAL_TEST_PRODUCT_SIZES) runs the product's size in both scalars: what it
+// checks is the other architecture (FMA contraction, NEON packets, alignment), not every N,
+// which this host's release build runs (each (scalar, N) pair costs CPU time to compile).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>>;
 #else
 // Both scalars at the product's size, and the extremes N = 1 and N = 7 once each (the other
 // scalar than the dynamics suite's); the random chains are non-orthogonal. The firmware

@@ -69,13 +69,7 @@ template <typename S> std::vector<Vec3<double>> hard_vectors_below_pi(Rng& rng) 
 }
 
 template <typename T> class Lie : public ::testing::Test {};
-#ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan one scalar is enough (the memory checks need the code paths; each scalar
-// costs CPU time to compile under the sanitizers); the release build runs both.
-using Scalars = ::testing::Types<float>;
-#else
 using Scalars = ::testing::Types<float, double>;
-#endif
 TYPED_TEST_SUITE(Lie, Scalars, gimbal::test::ScalarNames);
 
 // eq 23: hat and vee are inverse; hat(w) x = w x x; hat(V) acts on homogeneous points.

@@ -80,11 +80,11 @@ template <int N> Pass<N> reference_pass(const Model<double, N>& m, const State<d
 }
 
 template <typename C> class SeedCorrections : public ::testing::Test {};
-#ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan the memory checks need the code paths, not every size: one case (the
-// product's); the release build runs the list below (each (scalar, N) pair costs CPU time to
-// compile, more under the sanitizers).
-using Cases = ::testing::Types<Case<float, 3>>;
+#ifdef GIMBAL_TEST_PRODUCT_SIZES
+// The aarch64 leg (GIMBAL_TEST_PRODUCT_SIZES) runs the product's size in both scalars: what it
+// checks is the other architecture (FMA contraction, NEON packets, alignment), not every N,
+// which this host's release build runs (each (scalar, N) pair costs CPU time to compile).
+using Cases = ::testing::Types<Case<float, 3>, Case<double, 3>>;
 #else
 // Both scalars at the product's size, the smallest chain with a joint-to-joint carry (N = 2:
 // correction 2 needs S != 0) and the largest (N = 7) once each.
@@ -93,13 +93,7 @@ using Cases = ::testing::Types<Case<double, 2>, Case<float, 3>, Case<double, 3>,
 TYPED_TEST_SUITE(SeedCorrections, Cases, gimbal::test::CaseNames);
 
 template <typename T> class SeedCorrectionsLie : public ::testing::Test {};
-#ifdef GIMBAL_SANITIZED_BUILD
-// Under ASan+UBSan one scalar is enough (the memory checks need the code paths; each scalar
-// costs CPU time to compile under the sanitizers); the release build runs both.
-using Scalars = ::testing::Types<float>;
-#else
 using Scalars = ::testing::Types<float, double>;
-#endif
 TYPED_TEST_SUITE(SeedCorrectionsLie, Scalars, gimbal::test::ScalarNames);
 
 // Correction 1, eq 37/41/59: the child wrench is carried by Ad^{-T}, which keeps the power

@@ -25,6 +25,12 @@ if(TARGET gimbal)
                    --duration 0.5 --json)
   set_tests_properties(emulate_cli_config PROPERTIES LABELS "emulated;cli"
                        PASS_REGULAR_EXPRESSION "\"fd\":true.*\"raw_imu_transfers\":250")
+  # --latency-us longer than 512 frames' worth: the full delay line refuses the devices' sends,
+  # and the counts say so (0.2 s of 7-frame RawIMU transfers, none due before the run ends).
+  add_test(NAME emulate_cli_delay_line_full
+           COMMAND gimbal emulate --bus loopback --scenario ${_fs}/hover_short.toml --duration 0.2 --latency-us 300000 --json)
+  set_tests_properties(emulate_cli_delay_line_full PROPERTIES LABELS "emulated;cli"
+                       PASS_REGULAR_EXPRESSION "\"delay_line\":{\"held_at_end\":512,\"refused_by_bus_when_due\":0}.*\"frames\":512,[^}]*\"refused_by_bus\":888}")
   # --drivers / --fd describe the built-in configuration: refused with --config.
   add_test(NAME emulate_cli_config_conflict
            COMMAND gimbal emulate --scenario ${_fs}/hover_short.toml --config ${_fs}/gimbal_vcan.toml --fd)

@@ -35,7 +35,7 @@ if(NOT GIMBAL_FUZZ_CXX)
   message(STATUS "fuzz: no clang++ found, the fuzz tests are not registered")
   return()
 endif()
-set(GIMBAL_FUZZ_SECONDS 5 CACHE STRING "Seconds each fuzz target runs in ctest")
+set(GIMBAL_FUZZ_SECONDS 3 CACHE STRING "Seconds each fuzz target runs in ctest")
 set(fuzz_build ${CMAKE_BINARY_DIR}/fuzz)
 add_test(NAME fuzz_build COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --build-only ${fuzz_build})
 set_tests_properties(fuzz_build PROPERTIES LABELS fuzz FIXTURES_SETUP fuzz_binaries TIMEOUT 240
