@@ -39,17 +39,49 @@ std::string field_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key_text(key) : prefix + "." + key_text(key);
 }
 
+namespace {
+// Length of the well-formed UTF-8 sequence at s[i] (RFC 3629: no overlong forms, no
+// surrogates, nothing above U+10FFFF), or 0.
+std::size_t utf8_sequence(const std::string& s, std::size_t i) {
+  const auto at = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = at(i);
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;  // the second byte's range
+  if (c >= 0xC2 && c <= 0xDF) n = 2;
+  else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size() || at(i + 1) < lo || at(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (at(i + k) < 0x80 || at(i + k) > 0xBF) return 0;
+  return n;
+}
+}  // namespace
+
 std::string one_line(const std::string& message) {
   std::string out;
   out.reserve(message.size());
-  for (const char c : message) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u == 0x7f) {
+  for (std::size_t i = 0; i < message.size();) {
+    const auto u = static_cast<unsigned char>(message[i]);
+    const std::size_t n = u < 0x80 ? 1 : utf8_sequence(message, i);
+    if (u < 0x20 || u == 0x7f || n == 0) {
+      // Control characters and bytes that are not UTF-8 (a file name, a broken input line)
+      // as \xNN: one line of valid text on any terminal or log.
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(u));
       out += buf;
+      ++i;
     } else {
-      out += c;
+      out.append(message, i, n);
+      i += n;
     }
   }
   return out;

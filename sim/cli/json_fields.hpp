@@ -34,7 +34,8 @@ std::string key_text(const std::string& key);
 /// that is not plain is shown by key_text: base."\u0000x".
 std::string field_path(const std::string& prefix, const std::string& key);
 
-/// message with each control character (newline, NUL, ...) as \xNN: one line of text.
+/// message with each control character (newline, NUL, ...) and each byte that is not part of
+/// well-formed UTF-8 as \xNN: one line of valid text. Valid UTF-8 is kept as it is.
 std::string one_line(const std::string& message);
 
 /// Throws FieldError(field, "expected an object, got ...") unless j is an object.

@@ -3,6 +3,7 @@
 #include "can_command.hpp"
 #include "dynamics_command.hpp"
 #include "emulate_command.hpp"
+#include "json_fields.hpp"
 #include "model_command.hpp"
 #include "sim_command.hpp"
 
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
   try {
     return run ? run() : 0;
   } catch (const std::exception& e) {
-    std::cerr << "gimbal: " << e.what() << '\n';
+    std::cerr << "gimbal: " << gimbal::cli::one_line(e.what()) << '\n';  // names from files may hold anything
     return 2;
   }
 }

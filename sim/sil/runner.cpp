@@ -563,11 +563,18 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
 
 }  // namespace
 
+namespace {
+// file:line of the scenario's `model` key, for the messages about the model it names.
+std::string model_where(const Scenario& sc) {
+  return sc.model_line > 0 ? sc.file + ":" + std::to_string(sc.model_line) : sc.file;
+}
+}  // namespace
+
 RunResult run_scenario(const Scenario& scenario, const RunOptions& opt) {
   const host::UrdfChain chain = host::load_urdf_file(scenario.model, scenario.tool);
   const int n = chain.joints();
   if (opt.can) {
-    if (n != 3) throw ScenarioError(scenario.file + ": model " + scenario.model + " has " + std::to_string(n) +
+    if (n != 3) throw ScenarioError(model_where(scenario) + ": model " + scenario.model + " has " + std::to_string(n) +
                                     " moving joints; the CAN path runs 3-axis gimbals");
     if (opt.use_float) throw ScenarioError("the CAN path runs the double loop only");
     if (!(opt.can->system.control_rate_hz > 0)) throw ScenarioError(opt.can->file + ": control_rate_hz must be > 0");
@@ -585,7 +592,7 @@ RunResult run_scenario(const Scenario& scenario, const RunOptions& opt) {
   if (n == 3) return opt.use_float ? run<float, 3>(sc, chain, opt) : run<double, 3>(sc, chain, opt);
   if (n == 2) return opt.use_float ? run<float, 2>(sc, chain, opt) : run<double, 2>(sc, chain, opt);
 #endif
-  throw ScenarioError(sc.file + ": model " + sc.model + " has " + std::to_string(n) +
+  throw ScenarioError(model_where(sc) + ": model " + sc.model + " has " + std::to_string(n) +
                       " moving joints; the SIL runs 2- and 3-axis gimbals");
 }
 

@@ -34,6 +34,7 @@ Scenario parse(const std::string& text, const std::string& file) {
   sc.name = r.string("name", std::filesystem::path(file).stem().string());
   sc.model = r.string("model", "");
   if (sc.model.empty()) r.fail(r.node("model"), "model", "is required: the URDF file of the gimbal");
+  sc.model_line = r.line_of("model");
   {
     std::filesystem::path m(sc.model);
     if (m.is_relative()) m = std::filesystem::path(file).parent_path() / m;

@@ -64,6 +64,7 @@ struct Scenario : host::ControllerSettings {
   std::string file;  ///< where it was read from
   std::string name;
   std::string model;  ///< URDF path, resolved against the scenario's directory
+  int model_line = 0;  ///< where `model` is in the file (0: not from a file), for messages
   std::string tool;
   double duration = 10;  ///< scored run [s]
   double startup = 3;    ///< at rest before the run: calibration and activation [s]

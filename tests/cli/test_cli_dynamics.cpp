@@ -600,6 +600,31 @@ TEST(DynamicsCliErrors, OddKeysAreEscapedInOneLineMessages) {
   }
 }
 
+// Bytes that are not UTF-8 in a bad line come back as \xNN (the message is valid text); valid
+// UTF-8 passes as it is.
+TEST(DynamicsCliErrors, MalformedUtf8InABadLineIsEscaped) {
+  const std::string input = std::string("{\"q\":[0.3],\"a\xff\":1}\n") +  // a byte that is never UTF-8
+                            "{\"q\":[0.3],\"b\xc3\":1}\n" +                // a truncated two-byte sequence
+                            "\xed\xa0\x80\n";                                // an encoded surrogate
+  const Result r = run_dynamics(kPendulum, input);
+  EXPECT_EQ(r.status, 1);
+  const auto errors = split_lines(r.err);
+  ASSERT_EQ(errors.size(), 3u) << r.err;
+  for (const std::string& e : errors) {
+    EXPECT_NE(e.find("invalid JSON"), std::string::npos) << e;
+    for (const char c : e) EXPECT_LT(static_cast<unsigned char>(c), 0x80u) << e;  // these carry no valid UTF-8
+  }
+  EXPECT_NE(errors[0].find("\\xff"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[1].find("\\xc3"), std::string::npos) << errors[1];
+  EXPECT_NE(errors[2].find("\\xed"), std::string::npos) << errors[2];
+
+  // The same for a path in the top-level error printer (`gimbal: ...`): one line, valid text.
+  const Result m = run_cli({"model", "header", "--urdf", "/nonexistent/no\nsuch\xff.urdf"});
+  EXPECT_EQ(m.status, 2);
+  ASSERT_EQ(split_lines(m.err).size(), 1u) << m.err;
+  EXPECT_NE(m.err.find("gimbal: /nonexistent/no\\x0asuch\\xff.urdf: "), std::string::npos) << m.err;
+}
+
 // A model error naming a link whose name holds a newline is still one line.
 TEST(DynamicsCliErrors, ModelErrorWithANewlineInANameIsOneLine) {
   TempDir dir;

@@ -57,6 +57,15 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
   // Per-joint arrays of the wrong length: refused when the model's joint count is known.
   const sil::Scenario sc = sil::parse_scenario(cases.back().text, "bad.toml");
   EXPECT_THROW(sil::run_scenario(sc), sil::ScenarioError);
+  // A model the SIL does not run (6 joints): found when it is loaded, named at its line.
+  const sil::Scenario arm = sil::parse_scenario("\nmodel = \"" + kSource + "/tests/models/arm6.urdf\"\n", "bad.toml");
+  try {
+    sil::run_scenario(arm);
+    ADD_FAILURE() << "a 6-joint model was run";
+  } catch (const sil::ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("bad.toml:2: model ", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has 6 moving joints"), std::string::npos) << e.what();
+  }
 }
 
 sil::RunResult short_run(std::uint64_t seed, bool use_float = false, const std::string& law = "computed_torque") {
