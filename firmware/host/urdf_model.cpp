@@ -332,6 +332,9 @@ class Builder {
     }
     if (j.type == urdf::Joint::REVOLUTE && j.limits && !(j.limits->lower <= j.limits->upper))
       fail_joint(j, "limit lower > upper");
+    // A mimic joint is not a degree of freedom of its own: modelled as one, the dynamics, the
+    // joint count and every q vector would be wrong without a word.
+    if (j.mimic) fail_joint(j, "<mimic joint=\"" + j.mimic->joint_name + "\"> is not supported (each moving joint is a motor)");
     if (j.dynamics && (!(j.dynamics->damping >= 0) || !(j.dynamics->friction >= 0)))
       fail_joint(j, "dynamics damping and friction must be >= 0");
   }

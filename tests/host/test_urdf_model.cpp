@@ -162,6 +162,12 @@ TEST(UrdfModelErrors, NamesTheJointOrLinkAndTheReason) {
   expect_error(robot(make_link("base", "") + make_link("arm", inertial(-1, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) +
                      make_joint("j1", "revolute", "base", "arm", "0 0 0", "1 0 0")),
                "link 'arm'", "negative mass");
+  // A mimic joint (coupled to another, not a motor of its own).
+  expect_error(robot(make_link("base", "") + make_link("a", inertial(1, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) +
+                     make_link("b", inertial(1, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) +
+                     make_joint("ja", "revolute", "base", "a", "0 0 0", "1 0 0") +
+                     make_joint("jb", "continuous", "a", "b", "0 0 0.1", "0 1 0", "<mimic joint=\"ja\" multiplier=\"2\"/>")),
+               "joint 'jb'", "<mimic joint=\"ja\"> is not supported");
   // A tree: two moving branches.
   expect_error(robot(make_link("base", "") + make_link("a", inertial(1, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) +
                      make_link("b", inertial(1, "0 0 0", "0 0 0", 0.01, 0.01, 0.01)) +
