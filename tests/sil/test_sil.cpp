@@ -158,11 +158,17 @@ TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::sort(files.begin(), files.end());
   ASSERT_GE(files.size(), 5u);
 #ifdef GIMBAL_SANITIZED_BUILD
-  files.resize(1);  // the sanitised build runs one scenario: the rest is the same code
+  // The sanitised build runs one scenario with the computed-torque law: the other scenarios
+  // are the same code, and the PID-only law is fixed-size arithmetic on no outside input (the
+  // release build runs both laws on every scenario).
+  files.resize(1);
+  const std::vector<const char*> laws{"computed_torque"};
+#else
+  const std::vector<const char*> laws{"computed_torque", "pid_only"};
 #endif
   for (const std::string& f : files) {
     const sil::Scenario sc = sil::load_scenario(f);
-    for (const char* law : {"computed_torque", "pid_only"}) {
+    for (const char* law : laws) {
       sil::RunOptions o;
       o.rate_law = law;
       const sil::RunResult r = sil::run_scenario(sc, o);
