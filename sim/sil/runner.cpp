@@ -561,13 +561,11 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   return res;
 }
 
-}  // namespace
-
-namespace {
 // file:line of the scenario's `model` key, for the messages about the model it names.
 std::string model_where(const Scenario& sc) {
   return sc.model_line > 0 ? sc.file + ":" + std::to_string(sc.model_line) : sc.file;
 }
+
 }  // namespace
 
 RunResult run_scenario(const Scenario& scenario, const RunOptions& opt) {
