@@ -136,8 +136,7 @@ template <typename S, int N> class Controller {
     }
     if (vehicle != nullptr) last_vehicle_ns_ = vehicle->timestamp_ns > last_vehicle_ns_ ? vehicle->timestamp_ns : last_vehicle_ns_;
     out_.estimator_ready = estimator_.ready();
-    forward_kinematics<S, N>(model_, data_, q_);
-    body_jacobian<S, N>(model_, data_);
+    tool_kinematics<S, N>(model_, data_, q_);
     base_.update(data_.tool, data_.body_jacobian, qd_, estimator_.orientation(), estimator_.rate(), accel_,
                  vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
     // The lever arm's acceleration lags by the differentiator's delay: recorded at the time it is of.

@@ -375,24 +375,29 @@ template <typename S> class AttitudeEstimator {
 template <typename S, int N>
 inline Vec3<S> lever_arm_acceleration(const Mat3<S>& R0, const SE3<S>& g0t, const Mat6N<S, N>& J, const VecN<S, N>& qd,
                                       const VecN<S, N>& qdd, const Vec3<S>& w0, const Vec3<S>& w0_dot) {
-  const Mat3<S>& R = g0t.R;
+  using detail::Cols;
+  using detail::Xyz;
+  const Cols<S> R = detail::cols<S>(g0t.R);
+  const Xyz<S> p = detail::xyz<S>(g0t.p), w0x = detail::xyz<S>(w0), w0dx = detail::xyz<S>(w0_dot);
   // The base's twist and its derivative seen in {t} (the base origin still).
-  const Vec3<S> wb = mul_transpose<S>(R, w0);
-  const Vec3<S> vb = mul_transpose<S>(R, cross<S>(w0, g0t.p)), vbd = mul_transpose<S>(R, cross<S>(w0_dot, g0t.p));
+  const Xyz<S> wb = mul_transpose(R, w0x);
+  const Xyz<S> vb = mul_transpose(R, cross(w0x, p)), vbd = mul_transpose(R, cross(w0dx, p));
   // J qd, J qdd and J-dot qd = sum_i -ad_{V_>i} J_i qd_i (kinematics.hpp, body_jacobian_derivative).
   // Only the linear rows are needed: (J qd)_v, (J qdd)_v and (J-dot qd)_v.
-  Vec3<S> wr = Vec3<S>::Zero(), vr = Vec3<S>::Zero(), br = Vec3<S>::Zero(), dv = Vec3<S>::Zero();
+  Xyz<S> wr{S(0), S(0), S(0)}, vr = wr, br = wr, dv = wr;
+#pragma GCC unroll 8
   for (int i = N - 1; i >= 0; --i) {
-    const Vec3<S> ji = J.col(i).template head<3>(), li = J.col(i).template tail<3>();
-    dv += qd(i) * (cross<S>(ji, vr) + cross<S>(li, wr));  // the linear rows of -ad_{(wr, vr)} (ji, li) qd_i
-    wr += qd(i) * ji;
-    vr += qd(i) * li;
-    br += qdd(i) * li;
+    const Xyz<S> ji{J(0, i), J(1, i), J(2, i)}, li{J(3, i), J(4, i), J(5, i)};
+    dv = dv + qd(i) * (cross(ji, vr) + cross(li, wr));  // the linear rows of -ad_{(wr, vr)} (ji, li) qd_i
+    wr = wr + qd(i) * ji;
+    vr = vr + qd(i) * li;
+    br = br + qdd(i) * li;
   }
-  const Vec3<S> w = wb + wr, v = vb + vr;
+  const Xyz<S> w = wb + wr, v = vb + vr;
   // the linear rows of ad_{(wb, vb)} (wr, vr): vb x wr + wb x vr
-  const Vec3<S> v_dot = vbd + cross<S>(vb, wr) + cross<S>(wb, vr) + br + dv;
-  return mul<S>(R0, mul<S>(R, Vec3<S>(v_dot + cross<S>(w, v))));
+  const Xyz<S> v_dot = vbd + cross(vb, wr) + cross(wb, vr) + br + dv;
+  const Xyz<S> a = detail::cols<S>(R0) * (R * (v_dot + cross(w, v)));
+  return Vec3<S>(a.x, a.y, a.z);
 }
 
 /// The base (vehicle) motion the dynamics need, from the tool estimate and the joints:

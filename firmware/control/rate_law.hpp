@@ -16,7 +16,26 @@ namespace gimbal::control {
 /// Returns w.
 template <typename S, int N>
 inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out) {
-  if constexpr (N <= 3) {
+  if constexpr (N == 3) {
+    // Square: w = |det J| (= sqrt det(J^T J)), and away from the singularity the exact inverse,
+    // whose rows are the columns' cross products over det J.
+    const Vec3<S> a = J.col(0), b = J.col(1), c = J.col(2);
+    const Vec3<S> bc = cross<S>(b, c), ca = cross<S>(c, a), ab = cross<S>(a, b);
+    const S det = a.dot(bc);
+    const S w = std::abs(det);
+    if (w >= w0 && w > S(0)) {
+      const S inv = S(1) / det;
+      out.row(0) = (inv * bc).transpose();
+      out.row(1) = (inv * ca).transpose();
+      out.row(2) = (inv * ab).transpose();
+      return w;
+    }
+    const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
+    MatN<S, N> Ad = J.transpose() * J;
+    Ad.diagonal().array() += l * l;
+    out = Ad.inverse() * J.transpose();
+    return w;
+  } else if constexpr (N < 3) {
     const MatN<S, N> A = J.transpose() * J;
     const S det = A.determinant();
     const S w = std::sqrt(det > S(0) ? det : S(0));
@@ -72,7 +91,7 @@ template <typename S, int N> class RateController {
   }
 
   /// One rate-loop step. Needs data.joint, data.tool and data.body_jacobian for this q
-  /// (forward_kinematics and body_jacobian, which the tick has run already); runs J-dot and RNEA.
+  /// (tool_kinematics, which the tick has run already); applies J-dot and runs the RNEA.
   /// base: the estimated base motion (BaseEstimator); w_c, w_c_dot: pose law output; w_t:
   /// estimated tool body rate.
   const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
@@ -84,11 +103,12 @@ template <typename S, int N> class RateController {
     const Vec3<S> e = w_c - w_t;  // eq 110
     out_.rate_error = e;
     if (law_ == RateLaw::computed_torque) {
-      body_jacobian_derivative<S, N>(data, qd);
-      const Mat3N<S, N> Jd = data.body_jacobian_dot.template topRows<3>();
+      Vec3<S> jd_qd, j_qd;  // J_omega-dot qd (eq 105) and J_omega qd
+      angular_jacobian_derivative_apply<S, N>(data, qd, jd_qd, j_qd);
       const Vec3<S> w0 = base.twist.template head<3>(), w0d = base.twist_dot.template head<3>();
-      // d/dt (Ad_{R_0t}^-1 w_0), eq 106.
-      const Vec3<S> base_term = base_rate_in_tool_derivative<S, N>(data, qd, w0, w0d);
+      // R_0t^T w_0 and its derivative, -(J_omega qd) x (R_0t^T w_0) + R_0t^T w_0-dot (eq 106).
+      const Vec3<S> w0_t = mul_transpose<S>(data.tool.R, w0);
+      const Vec3<S> base_term = cross<S>(w0_t, j_qd) + mul_transpose<S>(data.tool.R, w0d);
       Vec3<S> integral = integral_ + e * dt_;
       Vec3<S> ki_int = gains_.ki * integral;
       const S n = ki_int.norm();
@@ -100,7 +120,7 @@ template <typename S, int N> class RateController {
       if (feedforward_) nu += w_c_dot;
       // qdd = J^-1 (w_t-dot - J-dot qd - d/dt(R_0t^T w_0)) (eq 104 solved), then
       // tau = M qdd + c + g = h~ + M~ w_t-dot (eq 107-109) in one RNEA pass.
-      VecN<S, N> qdd = Jinv * (nu - Jd * qd - base_term);
+      VecN<S, N> qdd = Jinv * (nu - jd_qd - base_term);
       if constexpr (N > 3) qdd -= null_damping_ * (qd - Jinv * (J * qd));
       out_.qdd = qdd;
       // Without the model's friction at the measured rates (rnea() adds it, sign(qd) included: at
@@ -111,7 +131,7 @@ template <typename S, int N> class RateController {
         // Joint friction (eq 72's tau_f), fed forward at the joint rates that realise the command,
         // qd_ref = J# (w_c - R_0t^T w_0) (eq 102 solved), not at the measured ones: a resting joint
         // then gets no chatter, and the Coulomb step is smoothed over friction_velocity.
-        const VecN<S, N> qd_ref = Jinv * (w_c - data.tool.R.transpose() * w0);
+        const VecN<S, N> qd_ref = Jinv * (w_c - w0_t);
         for (int i = 0; i < N; ++i)
           out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * std::tanh(qd_ref(i) / friction_velocity_);
       }

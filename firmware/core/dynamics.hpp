@@ -19,62 +19,6 @@ inline VecN<S, N> friction_torque(const Model<S, N>& model, const In<VecN<S, N>>
 
 namespace detail {
 
-// Plain scalar 3-vector for the per-tick recursion: Eigen's 3-vectors of doubles become
-// 2-lane SSE2 packets plus a scalar lane, and the shuffles cost more than they save
-// (docs/performance.md); three named scalars let the compiler keep everything in registers.
-// Own namespace: its cross() and operators are found by argument-dependent lookup only.
-namespace xyz3 {
-template <typename S> struct Xyz {
-  S x, y, z;
-};
-template <typename S> inline Xyz<S> xyz(const Vec3<S>& a) { return {a(0), a(1), a(2)}; }
-template <typename S> inline Xyz<S> xyz(const Vec6<S>& a, int o) { return {a(o), a(o + 1), a(o + 2)}; }
-template <typename S> inline Xyz<S> operator+(const Xyz<S>& a, const Xyz<S>& b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-template <typename S> inline Xyz<S> operator-(const Xyz<S>& a, const Xyz<S>& b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-template <typename S> inline Xyz<S> operator*(S s, const Xyz<S>& a) { return {s * a.x, s * a.y, s * a.z}; }
-template <typename S> inline Xyz<S> cross(const Xyz<S>& a, const Xyz<S>& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-// A 3 x 3 matrix by its columns.
-template <typename S> struct Cols {
-  Xyz<S> c0, c1, c2;
-};
-template <typename S> inline Cols<S> cols(const Mat3<S>& A) {
-  return {{A(0, 0), A(1, 0), A(2, 0)}, {A(0, 1), A(1, 1), A(2, 1)}, {A(0, 2), A(1, 2), A(2, 2)}};
-}
-template <typename S> inline S dot(const Xyz<S>& a, const Xyz<S>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-// A x and A^T x.
-template <typename S> inline Xyz<S> operator*(const Cols<S>& A, const Xyz<S>& x) {
-  return {A.c0.x * x.x + A.c1.x * x.y + A.c2.x * x.z, A.c0.y * x.x + A.c1.y * x.y + A.c2.y * x.z,
-          A.c0.z * x.x + A.c1.z * x.y + A.c2.z * x.z};
-}
-template <typename S> inline Xyz<S> mul_transpose(const Cols<S>& A, const Xyz<S>& x) {
-  return {dot(A.c0, x), dot(A.c1, x), dot(A.c2, x)};
-}
-template <typename S> inline void store(Vec6<S>& out, const Xyz<S>& a, const Xyz<S>& b) {
-  out(0) = a.x;
-  out(1) = a.y;
-  out(2) = a.z;
-  out(3) = b.x;
-  out(4) = b.y;
-  out(5) = b.z;
-}
-template <typename S> inline void store(Mat3<S>& out, const Cols<S>& A) {
-  out(0, 0) = A.c0.x, out(1, 0) = A.c0.y, out(2, 0) = A.c0.z;
-  out(0, 1) = A.c1.x, out(1, 1) = A.c1.y, out(2, 1) = A.c1.z;
-  out(0, 2) = A.c2.x, out(1, 2) = A.c2.y, out(2, 2) = A.c2.z;
-}
-}  // namespace xyz3
-using xyz3::Xyz;
-using xyz3::Cols;
-using xyz3::xyz;
-using xyz3::cols;
-using xyz3::store;
-
 // Newton-Euler of one body in body coordinates about a body-fixed origin o, for twist
 // [w; v] and acceleration [wd; b] (gravity folded in): with the classical acceleration of
 // o, a_o = b + w x v, and the body's mass m, first moment hc = m c and rotational inertia I
@@ -96,8 +40,9 @@ inline BodyWrench<S> newton_euler(S m, const Xyz<S>& hc, const Cols<S>& I, const
 // data.twist, data.accel, data.wrench, data.tau (no friction) and data.base_wrench. accel0
 // carries gravity as a fictitious upward acceleration of the base. kJointsGiven: data.joint
 // already holds the transforms for q (forward_kinematics ran), q is not read. kBaseWrench
-// false: data.base_wrench is left as it was (the rate loop does not need it).
-template <typename S, int N, bool kJointsGiven = false, bool kBaseWrench = true>
+// false: data.base_wrench is left as it was (the rate loop does not need it). kBuffers false:
+// data.twist, data.accel and data.wrench are left as they were too (only data.tau is written).
+template <typename S, int N, bool kJointsGiven = false, bool kBaseWrench = true, bool kBuffers = true>
 inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<S>>& twist0,
                       const In<Vec6<S>>& accel0, const In<VecN<S, N>>& q, const In<VecN<S, N>>& qd,
                       const In<VecN<S, N>>& qdd, const In<Vec6<S>>& tip_wrench) {
@@ -156,8 +101,10 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     v = vi;
     a = ai;
     b = bi;
-    store<S>(data.twist[k], wi, vi);
-    store<S>(data.accel[k], ai, bi);
+    if constexpr (kBuffers) {
+      store<S>(data.twist[k], wi, vi);
+      store<S>(data.accel[k], ai, bi);
+    }
     // The link's own G_i V-dot_i - ad_{V_i}^T G_i V_i, now: the backward pass only sums and carries.
     Fb[k] = newton_euler<S>(model.mass(i), xyz<S>(Vec3<S>(model.joint_first_moment.col(i))),
                             cols<S>(model.joint_inertia[k]), wi, vi, ai, bi);
@@ -176,7 +123,7 @@ inline void rnea_pass(const Model<S, N>& model, Data<S, N>& data, const In<Vec6<
     const auto k = static_cast<std::size_t>(i);
     fm = fm + Fb[k].n;
     ff = ff + Fb[k].f;
-    store<S>(data.wrench[k], fm, ff);
+    if constexpr (kBuffers) store<S>(data.wrench[k], fm, ff);
     data.tau(i) = fm.z + model.pitch(i) * ff.z;  // tau_i = A_{b_i}^T F_{i-1,i} (eq 39, correction 4)
     if (!kBaseWrench && i == 0) break;
     // Carry into the parent frame: Ad^{-T} F = [R m + p x R f; R f], g = (R, p) as just stored.
@@ -221,11 +168,11 @@ inline const VecN<S, N>& rnea(const Model<S, N>& model, Data<S, N>& data, const 
 /// The rigid-body torques M qdd + c + g (eq 72 without friction and tip wrench; eq 107-109's
 /// h~ + M~ w_t-dot for the rate loop's qdd) on the joint transforms already in data.joint: the
 /// tick's forward_kinematics for this q computed them, and the recursion does not again.
-/// Writes data.tau and the rnea buffers but data.base_wrench; returns data.tau.
+/// Writes data.tau only (not the per-link buffers, not data.base_wrench); returns data.tau.
 template <typename S, int N>
 inline const VecN<S, N>& rigid_body_torque(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
                                            const In<VecN<S, N>>& qd, const In<VecN<S, N>>& qdd) {
-  detail::rnea_pass<S, N, true, false>(model, data, base.twist,
+  detail::rnea_pass<S, N, true, false, false>(model, data, base.twist,
                                 detail::accel_with_gravity<S>(base.pose.R, base.twist_dot, model.gravity),
                                 VecN<S, N>::Zero(), qd, qdd, Vec6<S>::Zero());
   return data.tau;

@@ -3,6 +3,7 @@
 
 #include "data.hpp"
 #include "sincos.hpp"
+#include "xyz.hpp"
 
 namespace gimbal {
 
@@ -50,6 +51,53 @@ inline const Mat6N<S, N>& body_jacobian(const Model<S, N>& model, Data<S, N>& da
     if (i > 0) g = data.joint[static_cast<std::size_t>(i)] * g;
   }
   return data.body_jacobian;
+}
+
+/// Forward kinematics and the body Jacobian (eq 3 and eq 7-8) in one backward pass over the
+/// chain: g_{J_i,t} = g_{J_i,J_{i+1}} g_{J_{i+1},t} gives column i, and at the base g_{0,t}.
+/// N transform products instead of the 2N - 1 of forward_kinematics then body_jacobian. Fills
+/// data.joint, data.tool and data.body_jacobian (not data.link); returns data.tool.
+template <typename S, int N>
+inline const SE3<S>& tool_kinematics(const Model<S, N>& model, Data<S, N>& data, const In<VecN<S, N>>& q) {
+  using detail::Cols;
+  using detail::Xyz;
+  joint_transforms<S, N>(model, data, q);
+  Cols<S> R = detail::cols<S>(model.joint_tool.R);  // g_{J_i,t} = (R, p), starting at i = N - 1
+  Xyz<S> p = detail::xyz<S>(model.joint_tool.p);
+#pragma GCC unroll 8
+  for (int i = N - 1; i >= 0; --i) {
+    // Column i, Ad_g^{-1} [e_z; h e_z] = [R^T e_z; R^T (h e_z - p x e_z)] (as body_jacobian).
+    const Xyz<S> u{-p.y, p.x, model.pitch(i)};
+    const Xyz<S> lin = mul_transpose(R, u);
+    auto col = data.body_jacobian.col(i);
+    col(0) = R.c0.z, col(1) = R.c1.z, col(2) = R.c2.z, col(3) = lin.x, col(4) = lin.y, col(5) = lin.z;
+    const SE3<S>& gj = data.joint[static_cast<std::size_t>(i)];
+    const Cols<S> Rj = detail::cols<S>(gj.R);
+    p = Rj * p + detail::xyz<S>(gj.p);
+    R = Cols<S>{Rj * R.c0, Rj * R.c1, Rj * R.c2};
+  }
+  detail::store<S>(data.tool.R, R);
+  data.tool.p = Vec3<S>(p.x, p.y, p.z);
+  return data.tool;
+}
+
+/// J_omega-dot qd (eq 105 applied to the joint rates) and J_omega qd, from the body Jacobian
+/// alone: column i of J-dot is -ad_{V_{>i}} J_i (body_jacobian_derivative), whose angular rows
+/// are j_i x w_{>i} with w_{>i} = sum_{k>i} j_k qd_k; the sum over i ends at J_omega qd.
+/// Needs data.body_jacobian.
+template <typename S, int N>
+inline void angular_jacobian_derivative_apply(const Data<S, N>& data, const In<VecN<S, N>>& qd, Vec3<S>& jdot_qd,
+                                              Vec3<S>& j_qd) {
+  using detail::Xyz;
+  Xyz<S> w{S(0), S(0), S(0)}, r{S(0), S(0), S(0)};
+#pragma GCC unroll 8
+  for (int i = N - 1; i >= 0; --i) {
+    const Xyz<S> j{data.body_jacobian(0, i), data.body_jacobian(1, i), data.body_jacobian(2, i)};
+    r = r + qd(i) * cross(j, w);
+    w = w + qd(i) * j;
+  }
+  jdot_qd = Vec3<S>(r.x, r.y, r.z);
+  j_qd = Vec3<S>(w.x, w.y, w.z);
 }
 
 /// Time derivative of the body Jacobian for joint rates qd: column i is

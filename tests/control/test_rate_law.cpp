@@ -182,6 +182,11 @@ TYPED_TEST(RateLawTest, DampedInverseIsExactAwayFromSingularitiesAndBoundedAtThe
     for (int i = 0; i < N; ++i) J.col(i) = rng.unit3().cast<S>();
     Eigen::Matrix<S, N, 3> Ji;
     const S w = damped_inverse<S, N>(J, lambda, w0, Ji);
+    // The manipulability is sqrt det of the Gram matrix (J^T J for N <= 3, else J J^T), in double.
+    const Eigen::Matrix<double, 3, N> Jd = J.template cast<double>();
+    const double gram = N <= 3 ? (Jd.transpose() * Jd).determinant() : (Jd * Jd.transpose()).determinant();
+    const double w_tol = std::is_same_v<S, float> ? 1e-5 : 1e-12;
+    EXPECT_NEAR(double(w), std::sqrt(std::max(gram, 0.0)), w_tol);
     if (w > w0) {
       // Full row rank and undamped: J J# = I (exact right inverse).
       EXPECT_LT((J * Ji - Mat3<S>::Identity()).cwiseAbs().maxCoeff(), S(std::is_same_v<S, float> ? 1e-4 : 1e-10));

@@ -114,7 +114,8 @@ TYPED_TEST(Dynamics, RneaAtZeroAccelerationIsBias) {
 
 // eq 72 and 107-109: the rate loop's rigid_body_torque, on the joint transforms forward_kinematics
 // left in data.joint, is M(q) qdd + c + g (the composite-rigid-body M, bias by rnea), with
-// friction left out even where the model has it; it leaves data.base_wrench alone.
+// friction left out even where the model has it; it leaves data.base_wrench and the per-link
+// buffers alone.
 TYPED_TEST(Dynamics, RigidBodyTorqueIsMassMatrixTimesQddPlusBias) {
   using S = typename TypeParam::Scalar;
   constexpr int N = TypeParam::n;
@@ -129,11 +130,13 @@ TYPED_TEST(Dynamics, RigidBodyTorqueIsMassMatrixTimesQddPlusBias) {
       const VecN<S, N> expected = mass_matrix<S, N>(ms, ref, ss.q) * ss.qdd + bias_torque<S, N>(ms, ref, ss.base, ss.q, ss.qd);
       Data<S, N> data;
       data.base_wrench.setConstant(S(7));
+      data.wrench[0].setConstant(S(5));
       forward_kinematics<S, N>(ms, data, ss.q);
       const VecN<S, N>& tau = rigid_body_torque<S, N>(ms, data, ss.base, ss.qd, ss.qdd);
       EXPECT_EQ(&tau, &data.tau);
       EXPECT_TRUE(near(tau, expected, Tol<S>::exact)) << "model " << im << " state " << is;
       EXPECT_EQ(data.base_wrench, Vec6<S>::Constant(S(7)));
+      EXPECT_EQ(data.wrench[0], Vec6<S>::Constant(S(5)));
     }
   }
 }

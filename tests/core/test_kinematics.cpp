@@ -1,7 +1,8 @@
 // Kinematics of firmware/core/kinematics.hpp on random chains, N = 1, 3, 6, 7, float and
 // double: forward kinematics against the seed's product of exponentials in the tool frame
 // (eq 3), the body Jacobian against eq 8 and against central differences of the forward
-// kinematics, its time derivative, the tool twist on a moving base (eq 7, 102) and the
+// kinematics (and the tick's fused tool_kinematics against both), its time derivative and its
+// product with the joint rates, the tool twist on a moving base (eq 7, 102) and the
 // derivative of the base rate seen in the tool frame (eq 106).
 //
 // References are computed in double on the model and state the S-typed code sees (cast to S
@@ -132,6 +133,11 @@ TYPED_TEST(Kinematics, ForwardKinematicsIsProductOfExponentials) {
       const SE3<S>& tool = forward_kinematics<S, N>(ms, data, q);
       EXPECT_TRUE(near(se3::matrix<S>(tool), g, Tol<S>::closed_form));
       EXPECT_EQ(&tool, &data.tool);
+      // The tick's one backward pass (tool_kinematics) gives the same g_{0t}.
+      Data<S, N> fused;
+      const SE3<S>& tool_fused = tool_kinematics<S, N>(ms, fused, q);
+      EXPECT_EQ(&tool_fused, &fused.tool);
+      EXPECT_TRUE(near(se3::matrix<S>(tool_fused), g, Tol<S>::closed_form));
       // eq 18: g_{0,i} = prod_j g_{j-1,j}(0) exp(hat(A_{b_j}) q_j); data.link holds the joint
       // frames g_{0,J_i} = g_{0,i} T_i (T_i = model.joint_frame).
       Mat4<double> gi = Mat4<double>::Identity();
@@ -171,6 +177,9 @@ TYPED_TEST(Kinematics, BodyJacobianIsEq8) {
       EXPECT_EQ(&Jb, &data.body_jacobian);
       EXPECT_TRUE(near(Jb, J, Tol<S>::closed_form));
       EXPECT_TRUE((angular_jacobian<S, N>(data) == Jb.template topRows<3>()));
+      Data<S, N> fused;
+      tool_kinematics<S, N>(ms, fused, q);
+      EXPECT_TRUE(near(fused.body_jacobian, J, Tol<S>::closed_form));
     }
   }
 }
@@ -218,6 +227,11 @@ TYPED_TEST(Kinematics, BodyJacobianDerivativeMatchesFiniteDifferences) {
       EXPECT_EQ(&Jd, &data.body_jacobian_dot);
       EXPECT_TRUE(near(Jd, Jdot, Tol<S>::fd));
       EXPECT_TRUE((angular_jacobian_derivative<S, N>(data) == Jd.template topRows<3>()));
+      // The rate loop's J_omega-dot qd and J_omega qd without the matrix.
+      Vec3<S> jd_qd, j_qd;
+      angular_jacobian_derivative_apply<S, N>(data, ss.qd, jd_qd, j_qd);
+      EXPECT_TRUE(near(jd_qd, Vec3<double>(Jdot.template topRows<3>() * sd.qd), Tol<S>::fd));
+      EXPECT_TRUE(near(j_qd, Vec3<double>(jacobian<N>(md, sd.q).template topRows<3>() * sd.qd), Tol<S>::closed_form));
     }
   }
 }

@@ -11,7 +11,7 @@
 # exits with the tests' status (UML's own exit status does not carry it): 0 all passed, the ctest status otherwise, 124 on
 # timeout (GIMBAL_UML_TIMEOUT seconds, default 240), 125 when the harness itself failed.
 # GIMBAL_UML names the UML kernel binary (default: linux, from the package user-mode-linux);
-# GTEST_FILTER is passed on to the tests. GIMBAL_VCAN_LABEL selects another label (default ^vcan$;
+# GTEST_FILTER is passed on to the tests; GIMBAL_UML_KEEP=1 keeps the run directory (init, console log). GIMBAL_VCAN_LABEL selects another label (default ^vcan$;
 # vcan_perf: the latency and jitter runs of docs/performance.md, not part of CI).
 set -uo pipefail
 
@@ -56,7 +56,7 @@ for tool in insmod ip ctest; do
 done
 
 run=$(mktemp -d "$build/vcan_uml.XXXXXX") || die "cannot create a run directory in $build"
-trap 'rm -rf "$run"' EXIT
+trap '[ -n "${GIMBAL_UML_KEEP:-}" ] || rm -rf "$run"' EXIT
 printf -v ctest_line '%q ' "${ctest_cmd[@]}"
 cat > "$run/init" <<INIT
 #!/bin/bash
@@ -79,10 +79,22 @@ finish \$rc
 INIT
 chmod +x "$run/init"
 
+# UML 6.1 knows only the x87/SSE/AVX part of the FPU state and cannot write it back on a host
+# with AVX-512 or AMX (the host refuses a partial XSAVE write: "ptrace set fp regs failed,
+# errno = 14", then a panic at init). uml_xstate_shim.c gives it the whole area; it passes
+# through where the sizes agree.
+preload=()
+if cc -O2 -shared -fPIC -o "$run/uml_xstate_shim.so" "$here/uml_xstate_shim.c" -ldl 2>"$run/shim.log"; then
+  preload=(env "LD_PRELOAD=$run/uml_xstate_shim.so")
+else
+  echo "run_in_uml.sh: could not build uml_xstate_shim.c (UML runs without it):" >&2
+  cat "$run/shim.log" >&2
+fi
+
 echo "run_in_uml.sh: booting User-Mode Linux ${uml_release} (timeout ${timeout_s} s)"
 # pty.legacy_count=0: the 256 legacy BSD ptys took 6 of the 12 s of a boot here.
 # uml_dir: UML's mconsole socket goes to the run directory, not ~/.uml.
-timeout -k 10 "$timeout_s" "$uml" mem=256M rootfstype=hostfs rootflags=/ rw "init=$run/init" \
+timeout -k 10 "$timeout_s" "${preload[@]}" "$uml" mem=256M rootfstype=hostfs rootflags=/ rw "init=$run/init" \
   con=null con0=fd:0,fd:1 "uml_dir=$run" umid=vcan pty.legacy_count=0 </dev/null >"$run/console.log" 2>&1
 uml_rc=$?
 end=$(date +%s.%N)
