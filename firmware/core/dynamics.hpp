@@ -213,16 +213,25 @@ template <typename S> struct CompositeInertia {
   /// I_a = R I_b R^T - m (hat(c_a)^2 - hat(R c_b)^2) with c_a = R c_b + p: shift the
   /// rotated inertia from the (rotated) child origin to the parent origin.
   CompositeInertia in_parent(const SE3<S>& g) const {
-    const Vec3<S> hr = g.R * h;
+    const Vec3<S> hr = mul<S>(g.R, h);
     const Vec3<S> ha = hr + m * g.p;
     // m hat(c_a)^2 - m hat(R c_b)^2 = hat(p) hat(hr) + hat(hr) hat(p) + m hat(p)^2 in closed form:
-    // for y x (z x .) terms, X Y + Y X = y z^T + z y^T - 2 (y . z) I.
-    Mat3<S> shift = g.p * hr.transpose();
-    shift += shift.transpose().eval();
-    shift.diagonal().array() -= S(2) * g.p.dot(hr);
-    Mat3<S> pp = m * g.p * g.p.transpose();
-    pp.diagonal().array() -= m * g.p.squaredNorm();
-    return CompositeInertia{m, ha, g.R * I * g.R.transpose() - shift - pp};
+    // for y x (z x .) terms, X Y + Y X = y z^T + z y^T - 2 (y . z) I; hat(p)^2 = p p^T - |p|^2 I.
+    // Written out over the six entries of the symmetric result (Eigen's generic 3 x 3 products
+    // are the plant's hot spot, docs/performance.md).
+    const Mat3<S> RI = mul<S>(g.R, I);
+    const Vec3<S>& p = g.p;
+    const S pd = S(2) * p.dot(hr), pp = m * p.squaredNorm();
+    CompositeInertia out{m, ha, Mat3<S>()};
+    for (int j = 0; j < 3; ++j)
+      for (int i = j; i < 3; ++i) {
+        S v = RI(i, 0) * g.R(j, 0) + RI(i, 1) * g.R(j, 1) + RI(i, 2) * g.R(j, 2);  // (R I R^T)_ij
+        v -= p(i) * hr(j) + hr(i) * p(j) + m * p(i) * p(j);
+        if (i == j) v += pd + pp;
+        out.I(i, j) = v;
+        out.I(j, i) = v;
+      }
+    return out;
   }
 };
 
@@ -269,18 +278,21 @@ inline const MatN<S, N>& mass_matrix(const Model<S, N>& model, Data<S, N>& data,
 /// Forward dynamics (eq 75; eq 74 states this problem): joint accelerations for the
 /// actuator torques tau (dim N) [N m] on a moving base, friction and tip wrench included,
 /// qdd = M^{-1} (tau - friction - c - g + J^T tip_wrench), by a fixed-size Cholesky
-/// factorisation of M. Writes data.M, data.llt, data.qdd (and the rnea buffers); returns
-/// data.qdd. data.llt.info() != Eigen::Success means M was not positive definite (a broken
-/// model): qdd is then meaningless.
+/// factorisation of M. Writes data.joint, data.tau (the bias c + g - J^T tip_wrench, without
+/// friction), data.M, data.llt and data.qdd, not the per-link buffers nor data.base_wrench (the
+/// plant calls it at every RK4 stage); returns data.qdd. data.llt.info() != Eigen::Success means
+/// M was not positive definite (a broken model): qdd is then meaningless.
 template <typename S, int N>
 inline const VecN<S, N>& forward_dynamics(const Model<S, N>& model, Data<S, N>& data,
                                           const BaseMotion<S>& base, const In<VecN<S, N>>& q,
                                           const In<VecN<S, N>>& qd, const In<VecN<S, N>>& tau,
                                           const In<Vec6<S>>& tip_wrench = Vec6<S>::Zero()) {
-  const VecN<S, N> b = rnea<S, N>(model, data, base, q, qd, VecN<S, N>::Zero(), tip_wrench);
-  detail::mass_matrix_from_joints<S, N>(model, data);  // rnea left g_{i-1,i}(q) in data.joint
+  detail::rnea_pass<S, N, false, false, false>(model, data, base.twist,
+                                               detail::accel_with_gravity<S>(base.pose.R, base.twist_dot, model.gravity),
+                                               q, qd, VecN<S, N>::Zero(), tip_wrench);
+  detail::mass_matrix_from_joints<S, N>(model, data);  // the pass left g_{i-1,i}(q) in data.joint
   data.llt.compute(data.M);
-  data.qdd = data.llt.solve(tau - b);
+  data.qdd = data.llt.solve(VecN<S, N>(tau - friction_torque<S, N>(model, qd) - data.tau));
   return data.qdd;
 }
 
