@@ -97,6 +97,8 @@ template <typename S> class AttitudeEstimator {
     const S h = dt < S(0.5) / af_ ? dt : S(0.5) / af_;
     accel_rate_ += h * (af_ * af_ * (f_raw - accel_f_) - S(2) * af_ * accel_rate_);
     accel_f_ += h * accel_rate_;
+    flush_tiny<S, 3>(accel_rate_);
+    flush_tiny<S, 3>(accel_f_);
     const Vec3<S> f = mul_transpose<S>(R_, accel_f_);
     const S n = f.norm();
     // The gate also watches a faster (first-order, 2x the cut-off) magnitude, so that it closes
@@ -452,6 +454,10 @@ template <typename S, int N> class BaseEstimator {
     // The same filter on the joint rates: qdd lags as omega_0-dot does.
     qdd_ += dt_ * (wf_ * wf_ * (qd - qd_f_) - S(2) * z * wf_ * qdd_);
     qd_f_ += dt_ * qdd_;
+    flush_tiny<S, 3>(w_dot_);
+    flush_tiny<S, 3>(w_f_);
+    flush_tiny<S, N>(qdd_);
+    flush_tiny<S, N>(qd_f_);
     // Every input from the filter, so that the whole lever term lags by lag_ns(), which the
     // aided record gives back (AttitudeEstimator::record_compensation).
     lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd_f_, qdd_, w_f_, w_dot_);
@@ -464,6 +470,7 @@ template <typename S, int N> class BaseEstimator {
       a0 = mul<S>(R_t, specific_force) + g - lever_;
       const S k = af_ * dt_ / (S(1) + af_ * dt_);
       accel_ += k * (a0 - accel_);
+      flush_tiny<S, 3>(accel_);
     }
     motion_.pose.R = R0;
     motion_.pose.p.setZero();

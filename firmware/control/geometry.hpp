@@ -36,6 +36,29 @@ template <typename S> inline void orthonormalize(Mat3<S>& R) {
   R.col(2) = x.cross(y);
 }
 
+/// Below this a filter state (a rate, an acceleration) is zero, physically and numerically: far
+/// below any sensor's resolution, and high enough that the lever arm's products of up to three
+/// states with Jacobian entries that are round-off residues (1e-17 in double, 1e-8 in float) stay
+/// normal (float at 1e-10 still left 2.6 % of a still joint's ticks underflowing, 1e-7 none:
+/// ControllerTest.AStillJointLeavesNoSubnormalState).
+template <typename S> struct TinyState;
+template <> struct TinyState<float> {
+  static constexpr float value = 1e-7f;
+};
+template <> struct TinyState<double> {
+  static constexpr double value = 1e-30;
+};
+
+/// Sets the entries below TinyState in magnitude to zero. A filter state that decays toward a
+/// constant input (a still joint's rate: the encoder's difference is exactly 0) reaches the
+/// subnormal range within seconds, and every operation on a subnormal costs about a hundred
+/// cycles on x86 (the closed-loop tick ran 1.6x slower, docs/performance.md); no physical
+/// quantity of the loop is that small.
+template <typename S, int R> inline void flush_tiny(Eigen::Matrix<S, R, 1>& x) {
+  for (int i = 0; i < R; ++i)
+    if (std::abs(x(i)) < TinyState<S>::value) x(i) = S(0);
+}
+
 template <typename S> inline bool finite3(const Vec3<S>& v) {
   return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
 }

@@ -202,6 +202,7 @@ template <typename S> class SetpointGenerator {
     const S dn = dw.norm();
     if (dn > dmax) dw *= dmax / dn;
     ref_.rate += dw;
+    flush_tiny<S, 3>(ref_.rate);  // it decays to zero in lock
     ref_.rate_dot = dw / dt_;
     ref_.R = mul<S>(so3::exp<S>(Vec3<S>(ref_.rate * dt_)), ref_.R);
     orthonormalize<S>(ref_.R);

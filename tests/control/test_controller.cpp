@@ -2,6 +2,8 @@
 // back to active, the hold action, and no input making a NaN torque.
 #include "control_support.hpp"
 
+#include <cfenv>
+
 namespace {
 
 using namespace gimbal;
@@ -55,6 +57,34 @@ TYPED_TEST(ControllerTest, CalibratesThenGoesActiveAndHoldsAtRestWithGravityTorq
   Data<double, 3> d;
   const VecN<double, 3> g = gravity_torque<double, 3>(test::gimbal_model(), d, Mat3<double>::Identity(), rig.q);
   EXPECT_LT((out.torque.template cast<double>() - g).norm(), 1e-3 * (1 + g.norm()) + 1e-5);
+}
+
+// A still joint's encoder rate is exactly 0 but for an occasional count: every count starts
+// the base estimate's differentiators decaying toward zero again, through the subnormal range
+// (in the closed-loop SIL the yaw joint did this all the time), where x86 arithmetic is about a
+// hundred times slower (the tick 1.6x slower on average, docs/performance.md). flush_tiny zeroes
+// the states first, so no tick raised the underflow flag (the bound leaves 0.5 % for another
+// compiler's contractions); without it 99 % (float) and 76 % (double) of them did.
+TYPED_TEST(ControllerTest, AStillJointLeavesNoSubnormalState) {
+  using S = TypeParam;
+  Rig<S> rig;
+  rig.run_until_active();
+  int underflows = 0;
+  constexpr int kTicks = 20'000;
+  for (int k = 0; k < kTicks; ++k) {
+    rig.t += kMs;
+    rig.in.now_ns = rig.t;
+    rig.in.imu = test::resting_imu<S>(rig.R, rig.t);
+    rig.in.imu_new = true;
+    rig.in.joints = test::resting_joints<S, 3>(rig.q, rig.t);
+    if (k % 5000 == 0) rig.in.joints[0].velocity = S(2e-3);  // one encoder count in a millisecond
+    std::feclearexcept(FE_ALL_EXCEPT);
+    rig.ctl.tick(rig.in);
+    if (std::fetestexcept(FE_UNDERFLOW)) ++underflows;
+  }
+  EXPECT_EQ(rig.ctl.state(), hal::Lifecycle::active);
+  std::printf("underflow ticks %d\n", underflows);
+  EXPECT_LE(underflows, kTicks / 200) << underflows << " of " << kTicks << " ticks underflowed";
 }
 
 // Each condition, set on one tick, is seen within 2 ticks: fault, the reason named, torque
