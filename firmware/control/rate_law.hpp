@@ -5,6 +5,7 @@
 
 #include "config.hpp"
 #include "core/dynamics.hpp"
+#include "core/smooth_sign.hpp"
 
 #include <Eigen/LU>
 
@@ -133,7 +134,7 @@ template <typename S, int N> class RateController {
         // then gets no chatter, and the Coulomb step is smoothed over friction_velocity.
         const VecN<S, N> qd_ref = Jinv * (w_c - w0_t);
         for (int i = 0; i < N; ++i)
-          out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * std::tanh(qd_ref(i) / friction_velocity_);
+          out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * smooth_sign<S>(qd_ref(i) / friction_velocity_);
       }
       out_.saturated = limit();
       if (!out_.saturated) integral_ = integral;  // conditional integration (anti-windup)

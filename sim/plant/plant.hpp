@@ -308,7 +308,7 @@ template <typename S, int N> class PlantSimulation {
       const S q = x.q(i), qd = x.qd(i);
       const MotorConfig<S>& mo = config_.motor[std::size_t(i)];
       S t = x.tau(i) - mo.loss(q, qd);
-      if (joint_coulomb_(i) != S(0)) t -= joint_coulomb_(i) * std::tanh(qd / mo.coulomb_velocity);
+      if (joint_coulomb_(i) != S(0)) t -= joint_coulomb_(i) * smooth_sign<S>(qd / mo.coulomb_velocity);
       if (hs.enabled) {
         if (q > model_.upper(i)) {
           const S f = hs.stiffness * (q - model_.upper(i)) + hs.damping * qd;

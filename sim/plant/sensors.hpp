@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/model.hpp"
+#include "core/smooth_sign.hpp"
 #include "hal/types.hpp"
 #include "random.hpp"
 
@@ -127,7 +128,7 @@ template <typename S> struct MotorConfig {
   /// Torque the motor loses to its own friction and cogging at (q, qd) [N m].
   S loss(S q, S qd) const {
     S t = viscous * qd;
-    if (coulomb != S(0)) t += coulomb * std::tanh(qd / coulomb_velocity);
+    if (coulomb != S(0)) t += coulomb * smooth_sign<S>(qd / coulomb_velocity);
     if (cogging != S(0)) t += cogging * std::sin(S(cogging_cycles) * q + cogging_phase);
     return t;
   }
