@@ -23,8 +23,10 @@ const Model<double, 3>& model() {
   return m;
 }
 
-// A tick on realistic inputs: an active, locked loop on a vibrating mount (the IMU does not see
-// the torque: a pan would end in a runaway fault after a second, and the figure with it).
+// A tick on synthetic inputs, open loop: an active, locked loop on a vibrating mount whose IMU
+// does not see the torque, so it holds a standing error of about 12 deg (the joints sit at 0.1 and
+// 0.2 rad, the camera level) and log() takes its far branch; a pan would end in a runaway fault
+// after a second, and the figure with it. BM_TickClosedLoop below is the loop's working state.
 template <typename S> void BM_Tick(benchmark::State& state) {
   control::Controller<S, 3> ctl;
   control::ControllerConfig<S, 3> cfg;
