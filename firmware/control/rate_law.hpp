@@ -17,33 +17,31 @@ namespace gimbal::control {
 /// Returns w.
 template <typename S, int N>
 inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out) {
-  if constexpr (N == 3) {
-    // Square: w = |det J| (= sqrt det(J^T J)), and away from the singularity the exact inverse,
-    // whose rows are the columns' cross products over det J.
-    const Vec3<S> a = J.col(0), b = J.col(1), c = J.col(2);
-    const Vec3<S> bc = cross<S>(b, c), ca = cross<S>(c, a), ab = cross<S>(a, b);
-    const S det = a.dot(bc);
-    const S w = std::abs(det);
-    if (w >= w0 && w > S(0)) {
-      const S inv = S(1) / det;
-      out.row(0) = (inv * bc).transpose();
-      out.row(1) = (inv * ca).transpose();
-      out.row(2) = (inv * ab).transpose();
-      return w;
+  if constexpr (N <= 3) {
+    S w;
+    if constexpr (N == 3) {
+      // Square: w = |det J| (= sqrt det(J^T J)), and away from the singularity the exact
+      // inverse, whose rows are the columns' cross products over det J.
+      const Vec3<S> a = J.col(0), b = J.col(1), c = J.col(2);
+      const Vec3<S> bc = cross<S>(b, c), ca = cross<S>(c, a), ab = cross<S>(a, b);
+      const S det = a.dot(bc);
+      w = std::abs(det);
+      if (w >= w0 && w > S(0)) {
+        const S inv = S(1) / det;
+        out.row(0) = (inv * bc).transpose();
+        out.row(1) = (inv * ca).transpose();
+        out.row(2) = (inv * ab).transpose();
+        return w;
+      }
+    }
+    MatN<S, N> A = J.transpose() * J;
+    if constexpr (N < 3) {
+      const S det = A.determinant();
+      w = std::sqrt(det > S(0) ? det : S(0));
     }
     const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
-    MatN<S, N> Ad = J.transpose() * J;
-    Ad.diagonal().array() += l * l;
-    out = Ad.inverse() * J.transpose();
-    return w;
-  } else if constexpr (N < 3) {
-    const MatN<S, N> A = J.transpose() * J;
-    const S det = A.determinant();
-    const S w = std::sqrt(det > S(0) ? det : S(0));
-    const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
-    MatN<S, N> Ad = A;
-    Ad.diagonal().array() += l * l;
-    out = Ad.inverse() * J.transpose();
+    A.diagonal().array() += l * l;
+    out = A.inverse() * J.transpose();
     return w;
   } else {
     const Mat3<S> A = J * J.transpose();
@@ -108,7 +106,8 @@ template <typename S, int N> class RateController {
       angular_jacobian_derivative_apply<S, N>(data, qd, jd_qd, j_qd);
       const Vec3<S> w0 = base.twist.template head<3>(), w0d = base.twist_dot.template head<3>();
       // R_0t^T w_0 and its derivative, -(J_omega qd) x (R_0t^T w_0) + R_0t^T w_0-dot (eq 106).
-      const Vec3<S> w0_t = mul_transpose<S>(data.tool.R, w0);
+      // (base_rate_in_tool_derivative, with the J_omega qd just computed.)
+      const Vec3<S> w0_t = base_rate_in_tool<S, N>(data, w0);
       const Vec3<S> base_term = cross<S>(w0_t, j_qd) + mul_transpose<S>(data.tool.R, w0d);
       Vec3<S> integral = integral_ + e * dt_;
       Vec3<S> ki_int = gains_.ki * integral;

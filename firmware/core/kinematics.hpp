@@ -134,7 +134,7 @@ inline Vec6<S> tool_twist(const Data<S, N>& data, const In<Vec6<S>>& base_twist,
 /// Ad_{R_{0t}}^{-1} omega_{b_0} = R_{0t}^T omega_{b_0}.
 template <typename S, int N>
 inline Vec3<S> base_rate_in_tool(const Data<S, N>& data, const In<Vec3<S>>& base_rate) {
-  return data.tool.R.transpose() * base_rate;
+  return mul_transpose<S>(data.tool.R, base_rate);
 }
 
 /// Its time derivative (eq 106): d/dt(R_{0t}^T omega_0) = -(J_omega qd) x (R_{0t}^T omega_0) +

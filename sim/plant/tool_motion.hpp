@@ -17,13 +17,12 @@ template <typename S> struct ToolMotion {
 /// V_t = Ad_{g_{0,t}}^{-1} V_0 + J qd and
 /// V_t-dot = -ad_{J qd} (Ad_{g_{0,t}}^{-1} V_0) + Ad_{g_{0,t}}^{-1} V_0-dot + J-dot qd + J qdd
 /// (d/dt Ad_{g}^{-1} = -ad_{J qd} Ad_{g}^{-1} for g-dot = g hat(J qd)); the classical acceleration
-/// of the origin in {t} is v-dot + omega x v. Runs forward_kinematics, body_jacobian and
-/// body_jacobian_derivative into data.
+/// of the origin in {t} is v-dot + omega x v. Runs tool_kinematics and body_jacobian_derivative
+/// into data.
 template <typename S, int N>
 ToolMotion<S> tool_motion(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
                           const In<VecN<S, N>>& q, const In<VecN<S, N>>& qd, const In<VecN<S, N>>& qdd) {
-  forward_kinematics<S, N>(model, data, q);
-  body_jacobian<S, N>(model, data);
+  tool_kinematics<S, N>(model, data, q);
   body_jacobian_derivative<S, N>(data, qd);
   const SE3<S>& g = data.tool;
   const Vec6<S> V0 = se3::Ad_inverse_apply<S>(g, base.twist);
