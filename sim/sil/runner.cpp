@@ -60,28 +60,63 @@ Mat3<double> from_rpy_deg(const std::array<double, 3>& a) {
       .toRotationMatrix();
 }
 
-// The rest pose of the unpowered gimbal: a local minimum of its potential energy from q_init
-// (Newton on g(q) with a numerical diagonal), resting on an end stop's spring where gravity
-// pushes it there; then settled by simulating the unpowered plant (end stops, friction) so
-// the run starts truly still: the gyro is calibrated on a still gimbal, as on the bench.
+// The rest pose of the unpowered gimbal: a local minimum, from q_init, of its potential energy
+// V(q) (gravity, plus the end stops' springs k over^2 / 2 past a limit) by damped Newton: the
+// gradient is g(q) plus the stops' forces, the Hessian its central difference (N x N: the joints
+// of an unbalanced chain are coupled, and a per-joint step stalls on them), shifted until
+// positive definite so that every step goes downhill, with a backtracking line search on V.
+// Then settled by simulating the unpowered plant (end stops, friction) so the run starts truly
+// still: the gyro is calibrated on a still gimbal, as on the bench.
 template <int N>
 VecN<double, N> rest_pose(const Model<double, N>& m, const Mat3<double>& R0, VecN<double, N> q, double stop_stiffness) {
+  using Vec = VecN<double, N>;
   Data<double, N> d;
-  for (int it = 0; it < 200; ++it) {
-    const VecN<double, N> g = gravity_torque<double, N>(m, d, R0, q);
-    if (g.norm() < 1e-12) break;
+  const Vec3<double> gw = R0.transpose() * m.gravity;  // gravity in the base frame
+  const auto over = [&](const Vec& x, int i) {
+    return x(i) > m.upper(i) ? x(i) - m.upper(i) : (x(i) < m.lower(i) ? x(i) - m.lower(i) : 0.0);
+  };
+  const auto potential = [&](const Vec& x) {
+    forward_kinematics<double, N>(m, d, x);
+    double v = 0;
     for (int i = 0; i < N; ++i) {
-      VecN<double, N> qp = q;
-      qp(i) += 1e-6;
-      double k = (gravity_torque<double, N>(m, d, R0, qp)(i) - g(i)) / 1e-6;  // d g_i / d q_i
-      const bool on_stop = q(i) >= m.upper(i) || q(i) <= m.lower(i);
-      if (on_stop) k += stop_stiffness;
-      const double step = k > 1e-9 ? -g(i) / k : -0.2 * g(i) / (std::abs(k) + 1e-3);
-      q(i) += std::max(-0.3, std::min(0.3, step));
-      // Past a limit only as far as the stop's spring balances gravity.
-      const double over = std::abs(g(i)) / stop_stiffness + 0.02;
-      q(i) = std::max(m.lower(i) - over, std::min(m.upper(i) + over, q(i)));
+      const auto k = std::size_t(i);
+      const Vec3<double> com = d.link[k].act(Vec3<double>(m.joint_first_moment.col(i) / m.mass(i)));
+      v -= m.mass(i) * gw.dot(com);
+      v += 0.5 * stop_stiffness * over(x, i) * over(x, i);
     }
+    return v;
+  };
+  const auto gradient = [&](const Vec& x) {
+    Vec g = gravity_torque<double, N>(m, d, R0, x);
+    for (int i = 0; i < N; ++i) g(i) += stop_stiffness * over(x, i);
+    return g;
+  };
+  for (int it = 0; it < 200; ++it) {
+    const Vec g = gradient(q);
+    if (!(g.norm() > 1e-13)) break;
+    Eigen::Matrix<double, N, N> H;
+    for (int j = 0; j < N; ++j) {
+      Vec qp = q, qm = q;
+      qp(j) += 1e-6;
+      qm(j) -= 1e-6;
+      H.col(j) = (gradient(qp) - gradient(qm)) / 2e-6;
+    }
+    H = (0.5 * (H + H.transpose())).eval();
+    Vec step = -g;
+    for (double shift = 0; shift < 1e6; shift = shift > 0 ? 10 * shift : 1e-6 * (1 + H.diagonal().cwiseAbs().maxCoeff())) {
+      const Eigen::LLT<Eigen::Matrix<double, N, N>> llt(H + shift * Eigen::Matrix<double, N, N>::Identity());
+      if (llt.info() == Eigen::Success) {
+        step = llt.solve(-g);
+        break;
+      }
+    }
+    const double longest = step.cwiseAbs().maxCoeff();
+    if (longest > 0.3) step *= 0.3 / longest;
+    const double v0 = potential(q);
+    double a = 1;
+    while (a > 1e-6 && !(potential(q + a * step) < v0 + 1e-4 * a * g.dot(step))) a *= 0.5;
+    if (a <= 1e-6) break;  // no descent left at round-off: a minimum
+    q += a * step;
   }
   return q;
 }

@@ -2,6 +2,7 @@
 // deterministic; float and double agree; the shipped scenarios meet their expectations; the
 // CLI's exit codes and JSON.
 #include "host/can_config.hpp"
+#include "sil/plant_setup.hpp"
 #include "sil/runner.hpp"
 #include "sim_command.hpp"
 
@@ -149,6 +150,25 @@ TEST(Scenario, AnalysisScenariosLoad) {
       ++n;
     }
   EXPECT_GE(n, 2);
+}
+
+// The run starts from the unpowered gimbal's rest pose, truly at rest, also on a chain whose
+// joints gravity couples (nothing lined up, heavy links, friction smoothed): a pose that still
+// creeps would be calibrated as gyro bias. Unpowered for 1 s on the still base, the plant must
+// not move (from the per-joint Newton used before it moved at up to 0.2 rad/s).
+TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
+  const sil::Scenario sc =
+      sil::parse_scenario("model = \"" + kSource + "/tests/models/nonorthogonal3.urdf\"\n", "coupled.toml");
+  const host::UrdfChain chain = host::load_urdf_file(sc.model, sc.tool);
+  sil::ScenarioPlant<double, 3> p = sil::make_scenario_plant<double, 3>(sc, chain);
+  const VecN<double, 3> q0 = p.plant->q();
+  double fastest = 0;
+  for (int k = 0; k < 1000; ++k) {
+    p.plant->advance(1'000'000);
+    fastest = std::max(fastest, p.plant->qd().cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(fastest, 1e-7) << "rad/s";
+  EXPECT_LT((p.plant->q() - q0).cwiseAbs().maxCoeff(), 1e-7) << "rad";
 }
 
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
