@@ -119,6 +119,8 @@ template <typename S, int N> class Controller {
             : nullptr;
     const bool aiding = vehicle != nullptr && vehicle->has_acceleration;
     estimator_.set_aided(aiding);
+    tool_kinematics<S, N>(model_, data_, q_);
+    estimator_.set_tool_in_base(data_.tool.R);
     if (in.imu_new && cause != FaultReason::non_finite_input) {
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
@@ -136,7 +138,6 @@ template <typename S, int N> class Controller {
     }
     if (vehicle != nullptr) last_vehicle_ns_ = vehicle->timestamp_ns > last_vehicle_ns_ ? vehicle->timestamp_ns : last_vehicle_ns_;
     out_.estimator_ready = estimator_.ready();
-    tool_kinematics<S, N>(model_, data_, q_);
     base_.update(data_.tool, data_.body_jacobian, qd_, estimator_.orientation(), estimator_.rate(), accel_,
                  vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
     // The lever arm's acceleration lags by the differentiator's delay: recorded at the time it is of.

@@ -82,6 +82,38 @@ TYPED_TEST(EstimatorTest, CalibratesBiasAndLevelsAtRest) {
   EXPECT_LT(tilt_error<S>(est.orientation(), R), pick<S>(1e-5, 1e-12));
 }
 
+// The unpowered camera may still be settling on its joints while the vehicle is at rest: a slow
+// turn (within the rest gate) that the encoders see. Given the tool's orientation on the vehicle
+// (R_0t from the joints), the calibration takes that turn out of the bias and levels the camera
+// where it is at the end; without it the creep would be calibrated as bias (8e-3 rad/s here).
+TYPED_TEST(EstimatorTest, CalibrationTakesTheJointsSettlingOutOfTheBias) {
+  using S = TypeParam;
+  const Mat3<double> Rb = so3::exp<double>(Vec3<double>(0.05, -0.08, 1.2));   // the vehicle, still
+  const Mat3<double> R0 = so3::exp<double>(Vec3<double>(0.3, 0.4, -0.2));    // tool on the vehicle at t = 0
+  const Vec3<double> creep(0.004, -0.006, 0.003), bias(0.01, -0.02, 0.005);  // {t} [rad/s]
+  for (const bool given : {true, false}) {
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0.5);
+    est.configure(cfg);
+    std::int64_t t = 0;
+    Mat3<double> Rt = R0;
+    for (; !est.ready() && t < 2000 * kMs; t += kMs) {
+      Rt = R0 * so3::exp<double>(Vec3<double>(creep * (double(t) * 1e-9)));
+      if (given) est.set_tool_in_base(Rt.cast<S>());
+      est.update(sample<S>(Rb * Rt, creep, t, bias));
+    }
+    ASSERT_TRUE(est.ready());
+    const double bias_error = (est.bias().template cast<double>() - bias).norm();
+    if (given) {
+      EXPECT_LT(bias_error, pick<S>(5e-6, 1e-12));
+      EXPECT_LT(tilt_error<S>(est.orientation(), Rb * Rt), pick<S>(5e-6, 1e-12));
+    } else {
+      EXPECT_NEAR(bias_error, creep.norm(), 1e-4);  // what the compensation removes
+    }
+  }
+}
+
 TYPED_TEST(EstimatorTest, CalibrationRestartsWhenMoved) {
   using S = TypeParam;
   AttitudeEstimator<S> est;
