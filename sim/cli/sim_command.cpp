@@ -28,11 +28,19 @@ namespace {
 
 const char* axis_name(int a) { return a == 0 ? "roll  (tool x)" : a == 1 ? "pitch (tool y)" : "yaw   (tool z)"; }
 
+// The plant steps finer than plant_hz when the model's friction or end stops need it.
+std::string stepped_note(const sil::RunResult& r, const sil::Scenario& sc) {
+  if (!(r.plant_step_hz > sc.plant_hz * (1 + 1e-9))) return "";
+  std::ostringstream n;
+  n << " (stepped at " << std::lround(r.plant_step_hz) << " Hz: the model's friction and end stops are stiff)";
+  return n.str();
+}
+
 void print_table(const sil::RunResult& r, const sil::Scenario& sc, std::ostream& o) {
   o << "scenario  " << r.scenario << "  (" << sc.file << ")\n";
   o << "model     " << r.model << ", " << r.joints << " joints\n";
   o << "loop      " << r.rate_law << ", " << r.scalar << ", " << (r.can ? r.can->control_hz : sc.control_hz) << " Hz control, " << sc.plant_hz
-    << " Hz plant, " << r.duration << " s scored after " << sc.startup << " s start-up\n";
+    << " Hz plant" << stepped_note(r, sc) << ", " << r.duration << " s scored after " << sc.startup << " s start-up\n";
   if (r.can)
     o << "can       " << r.can->file << ": " << (r.can->fd ? "CAN FD" : "classic CAN") << ", loop " << r.can->control_hz
       << " Hz, " << (r.can->imu_rate_hz > 0 ? "RawIMU " + std::to_string(int(r.can->imu_rate_hz)) + " Hz" : std::string("IMU off the bus (the plant's)"))
@@ -96,6 +104,7 @@ nlohmann::json to_json(const sil::RunResult& r, const sil::Scenario& sc) {
   j["scalar"] = r.scalar;
   j["control_hz"] = r.can ? r.can->control_hz : sc.control_hz;
   j["plant_hz"] = sc.plant_hz;
+  j["plant_step_hz"] = r.plant_step_hz;
   j["duration_s"] = r.duration;
   j["active_at_s"] = r.active_at ? nlohmann::json(*r.active_at) : nlohmann::json(nullptr);
   j["pointing_error_deg"] = stats_json(r.error);

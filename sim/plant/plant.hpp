@@ -38,8 +38,8 @@ constexpr int kMaxFaults = 8;
 
 /// Joint end stops at the model's lower/upper limits (where finite): a one-sided
 /// spring-damper tau = -max(0, k (q - upper) + c qd) above upper (mirrored below lower).
-/// The defaults stop a 15 rad/s swing of the 3-axis gimbal within about 2 degrees and are
-/// stable under RK4 at 8 kHz (sqrt(k / I_min) dt ~ 0.3, c / I_min dt ~ 0.6 for I_min ~ 2e-5).
+/// The defaults stop a 15 rad/s swing of the 3-axis gimbal within about 2 degrees; the plant
+/// shortens its step where a light model needs it (PlantSimulation::stable_step_s).
 template <typename S> struct HardStopConfig {
   bool enabled = true;
   S stiffness = S(100);  ///< [N m/rad]
@@ -47,7 +47,7 @@ template <typename S> struct HardStopConfig {
 };
 
 template <typename S, int N> struct PlantConfig {
-  double rate_hz = 8000;  ///< RK4 step rate [Hz]
+  double rate_hz = 4000;  ///< RK4 step rate [Hz] (shortened where the model needs it: stable_step_s)
   BaseMotionConfig<S> base{};
   ImuConfig<S> imu{};
   EncoderConfig<S> encoder{};
@@ -82,7 +82,7 @@ template <typename S, int N> class PlantSimulation {
     joint_coulomb_ = model_.coulomb;
     model_.coulomb.setZero();
     const double step = 1e9 / config.rate_hz;
-    step_ns_ = step >= 1 ? hal::TimeNs(std::llround(step)) : 1;
+    nominal_step_ns_ = step >= 1 ? hal::TimeNs(std::llround(step)) : 1;
     latency_ns_ = hal::TimeNs(std::llround(double(config.imu.latency_s) * 1e9));
     for (int i = 0; i < N; ++i) {
       const S l = config.motor[std::size_t(i)].torque_limit;
@@ -115,7 +115,44 @@ template <typename S, int N> class PlantSimulation {
       enc_position_[k] = config_.encoder.quantise(x_.q(i));
       enc_time_[k] = now_ns_;
     }
+    step_ns_ = nominal_step_ns_;
+    const double stable = stable_step_s(q0);
+    if (stable * 1e9 < double(step_ns_)) step_ns_ = stable * 1e9 >= 1 ? hal::TimeNs(stable * 1e9) : 1;
     evaluate_truth();
+  }
+
+  /// The RK4 step in use [ns]: 1 / rate_hz, or shorter where the model's stiffest parts need it
+  /// (stable_step_s).
+  hal::TimeNs step_ns() const { return step_ns_; }
+
+  /// The longest RK4 step that keeps the plant's stiff parts stable, from the pose q: the
+  /// smoothed Coulomb friction (slope coulomb / coulomb_velocity at rest), the viscous friction,
+  /// the cogging's spring and the end stops' spring-damper, each against the joint's effective
+  /// inertia 1 / (M^-1)_ii. A joint of inertia I with damping b and stiffness k has |lambda| <=
+  /// b / I + sqrt(k / I); RK4 is stable to |lambda h| of about 2.6 to 2.8, and 1.5 leaves room for
+  /// the inertia to change with the pose. Light gimbals need it: a 1e-6 kg m^2 camera with 0.002 N m
+  /// of friction smoothed over 0.02 rad/s has lambda = 1e5 /s, a step below 15 us.
+  double stable_step_s(const In<Vec>& q) const {
+    const MatN<S, N> M = mass_matrix<S, N>(model_, scratch_, q);
+    const Eigen::Matrix<double, N, N> Minv = M.template cast<double>().inverse();
+    double fastest = 0;
+    for (int i = 0; i < N; ++i) {
+      const auto k = std::size_t(i);
+      const double inertia = Minv(i, i) > 0 ? 1.0 / Minv(i, i) : 0.0;
+      if (!(inertia > 0)) continue;
+      const MotorConfig<S>& mo = config_.motor[k];
+      const double cv = double(mo.coulomb_velocity) > 0 ? double(mo.coulomb_velocity) : 1e-9;
+      double damping = (std::abs(double(joint_coulomb_(i))) + std::abs(double(mo.coulomb))) / cv +
+                       std::abs(double(model_.viscous(i))) + std::abs(double(mo.viscous));
+      double stiffness = std::abs(double(mo.cogging)) * double(mo.cogging_cycles);
+      if (config_.hard_stop.enabled && (std::isfinite(double(model_.lower(i))) || std::isfinite(double(model_.upper(i))))) {
+        damping += std::abs(double(config_.hard_stop.damping));
+        stiffness += std::abs(double(config_.hard_stop.stiffness));
+      }
+      const double lambda = damping / inertia + std::sqrt(stiffness / inertia);
+      fastest = lambda > fastest ? lambda : fastest;
+    }
+    return fastest > 0 ? 1.5 / fastest : std::numeric_limits<double>::infinity();
   }
 
   /// Integrates from now to now + dt (RK4 at the plant rate, a step landing on every IMU
@@ -323,15 +360,22 @@ template <typename S, int N> class PlantSimulation {
     return tj;
   }
 
-  State derivative(double t, const State& x) {
+  /// d/dt (q, qd) at time t with the motors' torque tau (x.tau unused).
+  State derivative(double t, const State& x, const Vec& tau) {
     const BaseMotion<S>& b = base_at(t);
+    State y = x;
+    y.tau = tau;
     State dx;
     dx.q = x.qd;
-    dx.qd = forward_dynamics<S, N>(model_, data_, b, x.q, x.qd, joint_torque_at(x));
-    dx.tau = lag_rate_.cwiseProduct(target_ - x.tau);
+    dx.qd = forward_dynamics<S, N>(model_, data_, b, x.q, x.qd, joint_torque_at(y));
     return dx;
   }
 
+  /// One RK4 step of the joints. The motors' torque loop, a first-order lag toward the target
+  /// held over the step, is linear and does not depend on the joints: it is integrated exactly,
+  /// tau(t0 + s) = target + (tau0 - target) e^(-a s), and RK4 takes it at its stage times (a
+  /// 1 kHz torque loop, a = 6283/s, would otherwise need a step below 2.78 / a = 0.44 ms to stay
+  /// stable and far less to be accurate).
   void step(hal::TimeNs h_ns) {
     update_targets();
     const double t0 = double(now_ns_) * 1e-9;
@@ -339,20 +383,27 @@ template <typename S, int N> class PlantSimulation {
     const double tm = (double(now_ns_) + 0.5 * double(h_ns)) * 1e-9;
     const double t1 = double(now_ns_ + h_ns) * 1e-9;
     const S hs = S(h), h2 = S(0.5 * h), h6 = S(h / 6.0);
+    if (h_ns != decay_h_ns_ || lag_rate_ != decay_rate_) {  // e^(-a h / 2) per joint, for this step length
+      for (int i = 0; i < N; ++i) decay_half_(i) = S(std::exp(-double(lag_rate_(i)) * 0.5 * h));
+      decay_h_ns_ = h_ns;
+      decay_rate_ = lag_rate_;
+    }
+    const Vec gap = x_.tau - target_;
+    const Vec tau_m = target_ + decay_half_.cwiseProduct(gap);
+    const Vec tau_1 = target_ + decay_half_.cwiseProduct(decay_half_).cwiseProduct(gap);
     const auto add = [](const State& x, const State& d, S a) {
       State y;
       y.q = x.q + a * d.q;
       y.qd = x.qd + a * d.qd;
-      y.tau = x.tau + a * d.tau;
       return y;
     };
-    const State k1 = derivative(t0, x_);
-    const State k2 = derivative(tm, add(x_, k1, h2));
-    const State k3 = derivative(tm, add(x_, k2, h2));
-    const State k4 = derivative(t1, add(x_, k3, hs));
+    const State k1 = derivative(t0, x_, x_.tau);
+    const State k2 = derivative(tm, add(x_, k1, h2), tau_m);
+    const State k3 = derivative(tm, add(x_, k2, h2), tau_m);
+    const State k4 = derivative(t1, add(x_, k3, hs), tau_1);
     x_.q += h6 * (k1.q + S(2) * (k2.q + k3.q) + k4.q);
     x_.qd += h6 * (k1.qd + S(2) * (k2.qd + k3.qd) + k4.qd);
-    x_.tau += h6 * (k1.tau + S(2) * (k2.tau + k3.tau) + k4.tau);
+    x_.tau = tau_1;
   }
 
   /// qdd, base, tool motion and joint torque at now from the state.
@@ -426,10 +477,12 @@ template <typename S, int N> class PlantSimulation {
   Data<S, N> data_{};
   mutable Data<S, N> scratch_{};
 
-  hal::TimeNs now_ns_ = 0, step_ns_ = 125000, latency_ns_ = 0, truth_ns_ = -1;
+  hal::TimeNs now_ns_ = 0, step_ns_ = 125000, nominal_step_ns_ = 125000, latency_ns_ = 0, truth_ns_ = -1;
   State x_{};
   Vec command_ = Vec::Zero(), target_ = Vec::Zero(), lag_rate_ = Vec::Zero(), limit_ = Vec::Zero();
   Vec qdd_ = Vec::Zero(), joint_torque_ = Vec::Zero();
+  Vec decay_half_ = Vec::Ones(), decay_rate_ = Vec::Zero();  ///< the motor lag over half a step, for:
+  hal::TimeNs decay_h_ns_ = 0;
   bool enabled_ = false;
   BaseMotion<S> base_now_{};
   ToolMotion<S> tool_{};

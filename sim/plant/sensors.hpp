@@ -116,9 +116,9 @@ template <typename S> struct MotorConfig {
   /// Friction of the motor bearings, on top of the model's joint friction [N m s/rad], [N m].
   S viscous = S(0);
   S coulomb = S(0);
-  /// Coulomb friction is smoothed as coulomb tanh(qd / coulomb_velocity). Stable under RK4 when
-  /// coulomb / (coulomb_velocity * I_min) * dt < ~2.5 (I_min the smallest joint inertia, dt the
-  /// plant step): 0.02 rad/s suits the 3-axis gimbal at 8 kHz.
+  /// Coulomb friction is smoothed as coulomb tanh(qd / coulomb_velocity): a damping of
+  /// coulomb / coulomb_velocity at rest, which the plant's step keeps stable
+  /// (PlantSimulation::stable_step_s; the 3-axis gimbal's is 400 /s, far from its 8 kHz step).
   S coulomb_velocity = S(0.02);
   /// Cogging torque amplitude sin(cycles q + phase) [N m], cycles per revolution.
   S cogging = S(0);

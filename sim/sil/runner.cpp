@@ -363,6 +363,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   ScenarioPlant<S, N> built = make_scenario_plant<S, N>(sc, chain);
   const Model<double, N>& nominal = built.nominal;
   std::unique_ptr<sim::PlantSimulation<S, N>> plant = std::move(built.plant);
+  res.plant_step_hz = 1e9 / double(plant->step_ns());
   const sim::Rng rng(sc.seed);
 
   // Controller.

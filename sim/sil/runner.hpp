@@ -66,6 +66,7 @@ struct RunResult {
   double duration = 0;
   std::optional<double> active_at;  ///< run time of the first activation [s]
   double wall_seconds = 0, realtime_factor = 0;
+  double plant_step_hz = 0;  ///< the plant's RK4 step rate: plant_hz, or more where the model needs it
   std::size_t scored_ticks = 0, inactive_ticks = 0;
   Stats error;                  ///< pointing error: angle between desired and true tool orientation
   std::array<Stats, 3> axis{};  ///< its components about the tool's x (roll), y (pitch), z (yaw) axes

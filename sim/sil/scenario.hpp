@@ -71,7 +71,7 @@ struct Scenario : host::ControllerSettings {
   std::uint64_t seed = 1;
   std::array<double, 3> initial_joints_deg{0, 0, 0};  ///< start of the rest-pose search
 
-  double control_hz = 1000, plant_hz = 8000;
+  double control_hz = 1000, plant_hz = 4000;
 
   // [controller], [controller.estimator], [controller.setpoint]: the base class
   // (host::ControllerSettings, read by host::read_controller_settings, shared with gimbal.toml).

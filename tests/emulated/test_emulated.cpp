@@ -249,7 +249,11 @@ TEST(EmulatedMit, AppliesTheMitLawThroughTheMapping) {
 //   rate     |dqd|  <= (2 v_max / 4095) / gear  = 7.3e-3 rad/s
 //   torque   |dtau| <= (2 t_max / 4095) * gear  = 9.8e-3 N m
 TEST(EmulatedMit, MappingRoundTripWithinQuantisation) {
-  auto r = make_rig();
+  // Sub-steps of 125 us: the random rates, up to 10 rad/s under a random PD torque, stay inside
+  // the codec's rate range (v_max / gear) until the reply at the sub-step's end.
+  sim::emulated::GimbalOptions<double> o;
+  o.max_substep_ns = 125'000;
+  auto r = make_rig(mixed_config(), o);
   const auto& j = r->config.joints[0];
   const auto& l = j.mit_limits;
   const double bound[3] = {2 * l.p_max / 65535 / j.gear_ratio, 2 * l.v_max / 4095 / j.gear_ratio,

@@ -82,9 +82,9 @@ template <typename S, int N> PlantConfig<S, N> quiet_config() {
 // ---- conservation ---------------------------------------------------------------------------
 
 // Fixed base at rest, gravity on, no friction, zero torque (drives disabled), from a nonzero
-// state: |E(t) - E(0)| over 5 s (1 kHz advance, 8 kHz RK4) relative to the initial kinetic
+// state: |E(t) - E(0)| over 5 s (1 kHz advance, 4 kHz RK4) relative to the initial kinetic
 // energy below 1e-8 in double and 5e-4 in float (float state rounding, ~1e-7 per step,
-// accumulates over 40000 steps; measured 1.3e-4). Negative control: the model's own viscous friction on loses
+// accumulates over 20000 steps; measured 9.1e-5, 6.8e-11 in double). Negative control: the model's own viscous friction on loses
 // more than half of it, and never gains more than the bound.
 TYPED_TEST(PlantTest, EnergyConservationAndFrictionLoss) {
   using S = TypeParam;
@@ -452,6 +452,79 @@ TYPED_TEST(PlantTest, MotorLagAndTorqueLimit) {
   plant.drives().disable();
   plant.advance(kMs);
   EXPECT_TRUE((plant.motor_torque() == VecN<S, 3>::Zero()));
+}
+
+// The plant's step: RK4 at 2 to 16 kHz against a 64 kHz reference on a run with everything
+// that sets the step (rotor vibration to 200 Hz, a 1 kHz torque loop, the joints' smoothed
+// Coulomb friction, a torque command changing every millisecond): the tool's orientation over
+// 0.5 s. The default (4 kHz) must stay within 1e-3 deg, a twentieth of the smallest pointing
+// error a shipped scenario reports (0.05 deg), and the error must fall as RK4's (fourth order:
+// by 16 per halving; at least 8 asked) once the step resolves the vibration. Measured: 2.4e-3,
+// 5.6e-4, 2.3e-4, 7.6e-6 and 5.6e-7 deg at 2, 3, 4, 8 and 16 kHz.
+TEST(PlantRate, ConvergesToAFineReference) {
+  const auto run = [](double rate_hz) {
+    PlantConfig<double, 3> c = quiet_config<double, 3>();
+    c.rate_hz = rate_hz;
+    c.base.vibration.angular_rms = Vec3<double>(0.03, 0.03, 0.015);
+    c.base.vibration.linear_rms = Vec3<double>(1, 1, 2);
+    for (auto& mc : c.motor) mc.bandwidth_hz = 1000;
+    PlantSimulation<double, 3> plant(gimbal_model(), c);
+    plant.reset(VecN<double, 3>(0.1, -0.2, 0.3), VecN<double, 3>::Zero());
+    EXPECT_EQ(plant.step_ns(), std::llround(1e9 / rate_hz));  // not shortened for this model
+    EXPECT_TRUE(plant.drives().enable());
+    std::vector<Mat3<double>> R;
+    for (int k = 0; k < 500; ++k) {
+      const double t = 1e-3 * k;
+      plant.drives().command_torque(VecN<double, 3>(0.05 * std::sin(31 * t) + 0.02 * std::sin(700 * t),
+                                                    0.04 * std::sin(230 * t + 1), -0.03 * std::cos(97 * t)));
+      plant.advance(kMs);
+      R.push_back(plant.tool_pose_world().R);
+    }
+    return R;
+  };
+  const std::vector<Mat3<double>> ref = run(64000);
+  const auto difference_deg = [&](double hz) {
+    const std::vector<Mat3<double>> r = run(hz);
+    double worst = 0;
+    for (std::size_t k = 0; k < ref.size(); ++k)
+      worst = std::max(worst, so3::log<double>(Mat3<double>(ref[k].transpose() * r[k])).norm());
+    std::printf("%6.0f Hz: max tool orientation difference %.3g deg\n", hz, worst * 180 / gimbal::test::kPi);
+    return worst * 180 / gimbal::test::kPi;
+  };
+  const double at_default = difference_deg(PlantConfig<double, 3>{}.rate_hz);
+  const double at_8k = difference_deg(8000), at_16k = difference_deg(16000);
+  EXPECT_LT(at_default, 1e-3);
+  EXPECT_GT(at_8k / at_16k, 8.0);
+  EXPECT_GT(at_default, at_8k);  // the comparison can see the step
+}
+
+// A light model (the 3-axis gimbal at 1/1000 of its mass: a 0.3 g camera, effective inertias
+// ~3e-7 kg m^2) makes the smoothed friction and the end stops stiff: lambda ~ 7e5 /s, where RK4
+// at 4 kHz (lambda h ~ 170) is unstable. The plant shortens its step to 1.5 / lambda: swung at
+// 2 rad/s, friction stops the joints within a millisecond and they stay stopped (they creep at
+// 4e-4 rad/s, the smoothed friction's slip under gravity); at the nominal step they chatter at
+// 0.8 rad/s.
+TEST(PlantRate, ShortensTheStepForAStiffLightModel) {
+  Model<double, 3> m = gimbal_model();
+  m.mass *= 1e-3;
+  m.inertia *= 1e-3;
+  m.finalize();
+  PlantConfig<double, 3> c = quiet_config<double, 3>();
+  c.hard_stop.enabled = true;
+  PlantSimulation<double, 3> plant(m, c);
+  plant.reset(VecN<double, 3>::Zero(), VecN<double, 3>(2, -2, 2));
+  const double step = plant.stable_step_s(plant.q());
+  EXPECT_LT(step, 1e-5);
+  EXPECT_EQ(plant.step_ns(), hal::TimeNs(step * 1e9));
+  const double e0 = plant.energy();
+  double late = 0;  // the fastest joint rate over the last 50 ms
+  for (int k = 0; k < 100; ++k) {
+    plant.advance(kMs);
+    if (k >= 50) late = std::max(late, plant.qd().cwiseAbs().maxCoeff());
+  }
+  EXPECT_TRUE(plant.q().allFinite() && plant.qd().allFinite());
+  EXPECT_LT(plant.energy(), e0);
+  EXPECT_LT(late, 1e-3);
 }
 
 // End stops: released with 8 rad/s into the roll limit (45 deg), the joint overshoots by less
