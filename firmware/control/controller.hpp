@@ -187,6 +187,7 @@ template <typename S, int N> class Controller {
     }
 
     if (state_ == hal::Lifecycle::active) {
+      if constexpr (N < 3) follow_unreachable();
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
       const RateOutput<S, N>& ro =
@@ -242,6 +243,25 @@ template <typename S, int N> class Controller {
     reason_ = FaultReason::none;
     clear_since_ = -1;
     state_ = hal::Lifecycle::active;
+  }
+
+  /// Fewer than 3 axes: the part of the pose error that no joint motion can remove (outside the
+  /// span of J_omega, in {t}) goes to the setpoint each tick, which turns its reference and goals
+  /// with it. A 2-axis gimbal so holds roll and tilt and lets its heading go with the vehicle,
+  /// instead of winding up an error it cannot correct (and faulting on it as a runaway).
+  void follow_unreachable() {
+    const Mat3<S>& Rt = estimator_.orientation();
+    const Mat3<S>& Rr = setpoint_.reference().R;
+    const Vec3<S> e = so3::log<S>(Mat3<S>(Rt.transpose() * Rr));  // eq 97's error, in {t}
+    const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
+    MatN<S, N> A = J.transpose() * J;
+    A.diagonal().array() += S(1e-6) * (A.trace() + std::numeric_limits<S>::min());  // parallel axes
+    const VecN<S, N> Jte = J.transpose() * e;
+    const Vec3<S> reachable = J * VecN<S, N>(A.ldlt().solve(Jte));
+    const Vec3<S> e_u = e - reachable;
+    if (!e_u.allFinite()) return;
+    // R_r exp(-e_u) = exp(-R_r e_u) R_r: the turn in the world frame.
+    setpoint_.turn(so3::exp<S>(Vec3<S>(-(Rr * e_u))));
   }
 
   void enter_fault(FaultReason r, hal::TimeNs now) {

@@ -139,6 +139,17 @@ template <typename S> class SetpointGenerator {
     return ref_;
   }
 
+  /// Turns the reference and the goals by C (world frame, left-multiplied; its rates are kept):
+  /// the part of the error a gimbal with fewer than 3 axes cannot correct (Controller). The
+  /// vehicle-relative goals (FPV, recenter, angles in the vehicle frame) are recomputed each
+  /// step and stay as they are.
+  void turn(const Mat3<S>& C) {
+    ref_.R = mul<S>(C, ref_.R);
+    orthonormalize<S>(ref_.R);
+    goal_ = mul<S>(C, goal_);
+    entry_ = mul<S>(C, entry_);
+  }
+
   Mode mode() const { return mode_; }
   const Reference<S>& reference() const { return ref_; }
   const Mat3<S>& goal() const { return goal_; }

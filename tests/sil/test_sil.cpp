@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -169,6 +170,46 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
   }
   EXPECT_LT(fastest, 1e-7) << "rad/s";
   EXPECT_LT((p.plant->q() - q0).cwiseAbs().maxCoeff(), 1e-7) << "rad";
+}
+
+// A 2-axis (roll, tilt) gimbal: the shipped model with its yaw joint fixed. The vehicle turns
+// through 240 deg (120 deg/s for 2 s) in lock: the camera cannot follow in heading, so the loop
+// lets the heading go with the vehicle (Controller::follow_unreachable) and holds roll and tilt.
+// Before, the heading error it could not remove grew until the supervisor faulted (runaway) at
+// 1.6 s and the camera fell.
+TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
+  std::ifstream in(kModel);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string urdf = text.str();
+  const std::string yaw = "<joint name=\"yaw_joint\" type=\"continuous\">";
+  ASSERT_NE(urdf.find(yaw), std::string::npos);
+  urdf.replace(urdf.find(yaw), yaw.size(), "<joint name=\"yaw_joint\" type=\"fixed\">");
+  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_rp2_test.urdf").string();
+  std::ofstream(path) << urdf;
+  const sil::Scenario sc = sil::parse_scenario(
+      "model = \"" + path + "\"\nduration = 3.5\nstartup = 2.6\n[controller.estimator]\ncalibration = 2.0\n"
+      "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 2.0\nramp = 0.3\namplitude = 120\n",
+      "rp2.toml");
+#ifdef GIMBAL_SANITIZED_BUILD  // the sanitised build has the double runner only
+  const bool scalars[] = {false};
+#else
+  const bool scalars[] = {false, true};
+#endif
+  for (const bool use_float : scalars) {
+    sil::RunOptions o;
+    o.use_float = use_float;
+    const sil::RunResult r = sil::run_scenario(sc, o);
+    EXPECT_EQ(r.joints, 2);
+    EXPECT_EQ(r.final_state, "active") << r.scalar << ": " << r.final_reason;
+    ASSERT_EQ(r.events.size(), 1u) << r.scalar << ": " << r.events.back().state << " " << r.events.back().reason;
+    EXPECT_LT(r.error.max, 0.12) << r.scalar << ", deg";
+    EXPECT_LT(r.axis[0].max, 0.12) << r.scalar << ", roll, deg";
+    EXPECT_LT(r.axis[1].max, 0.12) << r.scalar << ", tilt, deg";
+    std::printf("%s: peak %.4f deg (roll %.4f, tilt %.4f, heading %.4f)\n", r.scalar.c_str(), r.error.max, r.axis[0].max,
+                r.axis[1].max, r.axis[2].max);
+  }
+  std::filesystem::remove(path);
 }
 
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
