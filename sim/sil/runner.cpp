@@ -622,6 +622,7 @@ RunResult run_scenario(const Scenario& scenario, const RunOptions& opt) {
   // build has all four.
   if (opt.use_float) throw ScenarioError("this build (sanitised) runs the double loop only");
   if (n == 3) return run<double, 3>(sc, chain, opt);
+  if (n == 2) throw ScenarioError(model_where(sc) + ": this build (sanitised) runs 3-axis models only");
 #else
   if (n == 3) return opt.use_float ? run<float, 3>(sc, chain, opt) : run<double, 3>(sc, chain, opt);
   if (n == 2) return opt.use_float ? run<float, 2>(sc, chain, opt) : run<double, 2>(sc, chain, opt);

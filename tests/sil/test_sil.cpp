@@ -177,6 +177,7 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
 // lets the heading go with the vehicle (Controller::follow_unreachable) and holds roll and tilt.
 // Before, the heading error it could not remove grew until the supervisor faulted (runaway) at
 // 1.6 s and the camera fell.
+#ifndef GIMBAL_SANITIZED_BUILD  // the sanitised build runs 3-axis models only (CI time)
 TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
   std::ifstream in(kModel);
   std::stringstream text;
@@ -191,12 +192,7 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
       "model = \"" + path + "\"\nduration = 3.5\nstartup = 2.6\n[controller.estimator]\ncalibration = 2.0\n"
       "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 2.0\nramp = 0.3\namplitude = 120\n",
       "rp2.toml");
-#ifdef GIMBAL_SANITIZED_BUILD  // the sanitised build has the double runner only
-  const bool scalars[] = {false};
-#else
-  const bool scalars[] = {false, true};
-#endif
-  for (const bool use_float : scalars) {
+  for (const bool use_float : {false, true}) {
     sil::RunOptions o;
     o.use_float = use_float;
     const sil::RunResult r = sil::run_scenario(sc, o);
@@ -211,6 +207,7 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
   }
   std::filesystem::remove(path);
 }
+#endif
 
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::vector<std::string> files;
