@@ -120,11 +120,10 @@ template <typename S, int N> class Controller {
     const bool aiding = vehicle != nullptr && vehicle->has_acceleration;
     estimator_.set_aided(aiding);
     tool_kinematics<S, N>(model_, data_, q_);
-    estimator_.set_tool_in_base(data_.tool.R);
     if (in.imu_new && cause != FaultReason::non_finite_input) {
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
-      estimator_.update(in.imu);
+      estimator_.update(in.imu, Vec3<S>::Zero(), data_.tool.R);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
     if (aiding && vehicle->timestamp_ns > last_vehicle_ns_) {
@@ -254,11 +253,9 @@ template <typename S, int N> class Controller {
     const Mat3<S>& Rr = setpoint_.reference().R;
     const Vec3<S> e = so3::log<S>(Mat3<S>(Rt.transpose() * Rr));  // eq 97's error, in {t}
     const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
-    MatN<S, N> A = J.transpose() * J;
-    A.diagonal().array() += S(1e-6) * (A.trace() + std::numeric_limits<S>::min());  // parallel axes
-    const VecN<S, N> Jte = J.transpose() * e;
-    const Vec3<S> reachable = J * VecN<S, N>(A.ldlt().solve(Jte));
-    const Vec3<S> e_u = e - reachable;
+    Eigen::Matrix<S, N, 3> Jinv;  // as the rate law maps a tool rate to the joints
+    damped_inverse<S, N>(J, config_.jacobian_damping, config_.jacobian_threshold, Jinv);
+    const Vec3<S> e_u = e - J * VecN<S, N>(Jinv * e);
     if (!e_u.allFinite()) return;
     // R_r exp(-e_u) = exp(-R_r e_u) R_r: the turn in the world frame.
     setpoint_.turn(so3::exp<S>(Vec3<S>(-(Rr * e_u))));

@@ -47,16 +47,14 @@ template <typename S> class AttitudeEstimator {
     pending_.valid = false;
   }
 
-  /// The tool's orientation on the vehicle from the joints, R_0t(q) (forward kinematics), as of
-  /// the next IMU sample. Only the calibration uses it: the vehicle is at rest then, but the
-  /// unpowered camera may still be settling on its joints, and that motion (read by the encoders)
-  /// is not gyro bias. Without it (identity) the calibration assumes the camera still.
-  void set_tool_in_base(const Mat3<S>& R_0t) { tool_in_base_ = R_0t; }
-
   /// One IMU sample. accel_compensation: a known non-gravitational acceleration of the tool in {t},
   /// subtracted from the accelerometer (aided: the lever arm's, so that the recorded specific force
-  /// is the vehicle origin's; else zero).
-  void update(const hal::ImuSample<S>& sample, const Vec3<S>& accel_compensation = Vec3<S>::Zero()) {
+  /// is the vehicle origin's; else zero). tool_in_base: the tool's orientation on the vehicle from
+  /// the joints, R_0t(q) (forward kinematics), at the sample; only the calibration uses it: the
+  /// vehicle is at rest then, but the unpowered camera may still be settling on its joints, and
+  /// that motion (read by the encoders) is not gyro bias. Identity: the camera is taken as still.
+  void update(const hal::ImuSample<S>& sample, const Vec3<S>& accel_compensation = Vec3<S>::Zero(),
+              const Mat3<S>& tool_in_base = Mat3<S>::Identity()) {
     if (!sample.valid || !finite3<S>(sample.gyro) || !finite3<S>(sample.accel)) return;
     S dt = S(0);
     if (have_time_) {
@@ -68,7 +66,7 @@ template <typename S> class AttitudeEstimator {
     const hal::TimeNs prev_ns = last_ns_;
     last_ns_ = sample.timestamp_ns;
     if (phase_ == Phase::calibrating) {
-      calibrate(sample);
+      calibrate(sample, tool_in_base);
       return;
     }
     const Vec3<S> w = sample.gyro - bias_;
@@ -321,7 +319,7 @@ template <typename S> class AttitudeEstimator {
     count_ = 0;
   }
 
-  void calibrate(const hal::ImuSample<S>& s) {
+  void calibrate(const hal::ImuSample<S>& s, const Mat3<S>& tool_in_base) {
     if (count_ == 0) calibration_start_ns_ = s.timestamp_ns;
     gyro_min_ = gyro_min_.cwiseMin(s.gyro);
     gyro_max_ = gyro_max_.cwiseMax(s.gyro);
@@ -336,14 +334,14 @@ template <typename S> class AttitudeEstimator {
     // joints did not move) is used as it is, so a still camera calibrates exactly as without
     // the joints, with no round-off of R^T R.
     if (count_ == 0) {
-      calibration_first_R_ = calibration_prev_R_ = tool_in_base_;
-    } else if (tool_in_base_ != calibration_prev_R_) {
-      joint_turn_ += so3::log<S>(Mat3<S>(calibration_prev_R_.transpose() * tool_in_base_));
-      calibration_prev_R_ = tool_in_base_;
+      calibration_first_R_ = calibration_prev_R_ = tool_in_base;
+    } else if (tool_in_base != calibration_prev_R_) {
+      joint_turn_ += so3::log<S>(Mat3<S>(calibration_prev_R_.transpose() * tool_in_base));
+      calibration_prev_R_ = tool_in_base;
     }
-    const bool moved = tool_in_base_ != calibration_first_R_;
+    const bool moved = tool_in_base != calibration_first_R_;
     gyro_sum_ += s.gyro;
-    accel_sum_ += moved ? Vec3<S>(calibration_first_R_.transpose() * (tool_in_base_ * s.accel)) : s.accel;
+    accel_sum_ += moved ? Vec3<S>(calibration_first_R_.transpose() * (tool_in_base * s.accel)) : s.accel;
     ++count_;
     const S elapsed = hal::seconds<S>(s.timestamp_ns - calibration_start_ns_);
     if (elapsed + S(1e-9) < config_.calibration_s) return;
@@ -352,7 +350,7 @@ template <typename S> class AttitudeEstimator {
     bias_ = gyro_sum_ * inv;
     if (elapsed > S(0)) bias_ -= joint_turn_ / elapsed;
     Vec3<S> a = accel_sum_ * inv;  // in {t} as at the first sample; now:
-    if (moved) a = tool_in_base_.transpose() * (calibration_first_R_ * a);
+    if (moved) a = tool_in_base.transpose() * (calibration_first_R_ * a);
     if (a.norm() > S(0.5) * config_.gravity) {
       // Level: R^T e_z = a / |a| (the accelerometer reads +g up at rest), shortest arc.
       R_ = rotation_between<S>(Vec3<S>(a / a.norm()), Vec3<S>::UnitZ());
@@ -373,8 +371,7 @@ template <typename S> class AttitudeEstimator {
   Vec3<S> bias_ = Vec3<S>::Zero(), rate_ = Vec3<S>::Zero();
   Vec3<S> gyro_sum_ = Vec3<S>::Zero(), accel_sum_ = Vec3<S>::Zero();
   Vec3<S> gyro_min_ = Vec3<S>::Zero(), gyro_max_ = Vec3<S>::Zero();
-  Mat3<S> tool_in_base_ = Mat3<S>::Identity(), calibration_first_R_ = Mat3<S>::Identity(),
-          calibration_prev_R_ = Mat3<S>::Identity();
+  Mat3<S> calibration_first_R_ = Mat3<S>::Identity(), calibration_prev_R_ = Mat3<S>::Identity();
   Vec3<S> joint_turn_ = Vec3<S>::Zero();  ///< the joints' rotation over the calibration, in {t} [rad]
   std::uint32_t count_ = 0, restarts_ = 0;
   hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0;

@@ -360,14 +360,12 @@ template <typename S, int N> class PlantSimulation {
     return tj;
   }
 
-  /// d/dt (q, qd) at time t with the motors' torque tau (x.tau unused).
-  State derivative(double t, const State& x, const Vec& tau) {
+  /// d/dt (q, qd) at time t, the motors' torque x.tau (dx.tau is not used).
+  State derivative(double t, const State& x) {
     const BaseMotion<S>& b = base_at(t);
-    State y = x;
-    y.tau = tau;
     State dx;
     dx.q = x.qd;
-    dx.qd = forward_dynamics<S, N>(model_, data_, b, x.q, x.qd, joint_torque_at(y));
+    dx.qd = forward_dynamics<S, N>(model_, data_, b, x.q, x.qd, joint_torque_at(x));
     return dx;
   }
 
@@ -391,16 +389,17 @@ template <typename S, int N> class PlantSimulation {
     const Vec gap = x_.tau - target_;
     const Vec tau_m = target_ + decay_half_.cwiseProduct(gap);
     const Vec tau_1 = target_ + decay_half_.cwiseProduct(decay_half_).cwiseProduct(gap);
-    const auto add = [](const State& x, const State& d, S a) {
+    const auto stage = [](const State& x, const State& d, S a, const Vec& tau) {
       State y;
       y.q = x.q + a * d.q;
       y.qd = x.qd + a * d.qd;
+      y.tau = tau;
       return y;
     };
-    const State k1 = derivative(t0, x_, x_.tau);
-    const State k2 = derivative(tm, add(x_, k1, h2), tau_m);
-    const State k3 = derivative(tm, add(x_, k2, h2), tau_m);
-    const State k4 = derivative(t1, add(x_, k3, hs), tau_1);
+    const State k1 = derivative(t0, x_);
+    const State k2 = derivative(tm, stage(x_, k1, h2, tau_m));
+    const State k3 = derivative(tm, stage(x_, k2, h2, tau_m));
+    const State k4 = derivative(t1, stage(x_, k3, hs, tau_1));
     x_.q += h6 * (k1.q + S(2) * (k2.q + k3.q) + k4.q);
     x_.qd += h6 * (k1.qd + S(2) * (k2.qd + k3.qd) + k4.qd);
     x_.tau = tau_1;

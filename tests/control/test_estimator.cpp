@@ -100,8 +100,8 @@ TYPED_TEST(EstimatorTest, CalibrationTakesTheJointsSettlingOutOfTheBias) {
     Mat3<double> Rt = R0;
     for (; !est.ready() && t < 2000 * kMs; t += kMs) {
       Rt = R0 * so3::exp<double>(Vec3<double>(creep * (double(t) * 1e-9)));
-      if (given) est.set_tool_in_base(Rt.cast<S>());
-      est.update(sample<S>(Rb * Rt, creep, t, bias));
+      est.update(sample<S>(Rb * Rt, creep, t, bias), Vec3<S>::Zero(),
+                 given ? Mat3<S>(Rt.cast<S>()) : Mat3<S>::Identity());
     }
     ASSERT_TRUE(est.ready());
     const double bias_error = (est.bias().template cast<double>() - bias).norm();
