@@ -127,7 +127,7 @@ template <typename S, int N> class Controller {
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
     if (aiding && vehicle->timestamp_ns > last_vehicle_ns_) {
-      // A new autopilot message: its acceleration is the mean over the interval since its
+      // A fresh autopilot message: its acceleration is the mean over the interval since its
       // previous one (or a nominal 20 ms for the first after a gap).
       const hal::TimeNs window = last_vehicle_ns_ > 0 && vehicle->timestamp_ns - last_vehicle_ns_ <= 100'000'000
                                      ? vehicle->timestamp_ns - last_vehicle_ns_

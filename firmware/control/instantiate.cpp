@@ -1,6 +1,6 @@
 // Compile check: the whole loop for float and double under the firmware flags, for N = 1, 2, 3
 // and 7: every branch on N in firmware/control (N < 3, N = 3, N > 3) and the extremes (4 to 6
-// add compile time to CI and no new code path; firmware/core's check uses the same N, and the
+// cost CI compile time and reach no other code path; firmware/core's check uses the same N, and the
 // host CLI compiles N = 1..7 with the host flags).
 #include "loop.hpp"
 

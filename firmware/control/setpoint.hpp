@@ -82,7 +82,7 @@ template <typename S> class SetpointGenerator {
     command_ = Command<S>{};
   }
 
-  /// A new command; takes effect on the next step (mode entry captures the reference).
+  /// Queues a command; it takes effect on the next step (mode entry captures the reference).
   void command(const Command<S>& c) {
     pending_ = c;
     has_pending_ = true;
