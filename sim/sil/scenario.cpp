@@ -106,7 +106,9 @@ Scenario parse(const std::string& text, const std::string& file) {
     if (sc.maneuvers.size() > 16) t->fail(t->node("maneuver"), "maneuver", "at most 16 maneuvers");
     t->finish();
   }
+  int imu_line = 0;
   if (auto t = r.table("imu")) {
+    imu_line = t->line_of("rate_hz");
     sc.imu_rate_hz = t->number("rate_hz", sc.imu_rate_hz, 0, 1e5, true);
     sc.imu_latency_ms = t->number("latency_ms", sc.imu_latency_ms, 0, 1000);
     sc.gyro_noise_density_dps = t->number("gyro_noise_density_dps", sc.gyro_noise_density_dps, 0, 100);
@@ -196,6 +198,21 @@ Scenario parse(const std::string& text, const std::string& file) {
     r.fail(r.node("startup"), "startup",
            "must leave room for the gyro calibration at rest (controller.estimator.calibration) and the spin-up "
            "(base.spinup): at least " + std::to_string(calib_end + sc.spinup) + " s");
+  {
+    // The supervisor's IMU watchdog counts from a sample's timestamp: the latency, the gap to
+    // the next sample and one tick's wait for it must fit in imu_timeout, or the loop faults
+    // on every healthy gap (a 100 Hz IMU against the 5 ms default).
+    const double worst_age = sc.imu_latency_ms * 1e-3 + 1.0 / sc.imu_rate_hz + 1.0 / sc.control_hz;
+    if (worst_age > sc.imu_timeout * (1 + 1e-9)) {
+      if (imu_line == 0) imu_line = r.node("controller") != nullptr ? r.line_of("controller") : 1;
+      std::ostringstream s;
+      s << file << ':' << imu_line << ": imu.rate_hz: " << sc.imu_rate_hz << " Hz with imu.latency_ms "
+        << sc.imu_latency_ms << " leaves samples up to " << worst_age * 1e3
+        << " ms old at a " << sc.control_hz << " Hz tick, longer than controller.imu_timeout ("
+        << sc.imu_timeout * 1e3 << " ms): the supervisor would fault on every healthy gap; raise imu_timeout or the IMU rate";
+      throw ScenarioError(s.str());
+    }
+  }
   for (const CommandSpec& c : sc.commands)
     if (c.at > sc.duration) {
       std::ostringstream s;

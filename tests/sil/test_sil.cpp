@@ -44,6 +44,9 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
       {base_scenario() + "[[fault]]\nkind = \"imu_stop\"\nstart = 1\nend = 0.5\n", "fault[0].end: must be after start"},
       {"seed = 1\nseed = 2\n", "TOML syntax"},  // a redefined key
       {"model = \"" + kModel + "\"\nstartup = 0.5\n", "startup: must leave room"},
+      // A 100 Hz IMU against the 5 ms watchdog: every healthy gap would be a fault.
+      {base_scenario() + "[imu]\nrate_hz = 100\n", "imu.rate_hz: 100 Hz with imu.latency_ms 0 leaves samples up to 11 ms"},
+      {base_scenario() + "[imu]\nlatency_ms = 4.5\n", "longer than controller.imu_timeout (5 ms)"},
       {base_scenario() + "[motor]\nviscous = [0.1, 0.2]\n", ""},  // caught at run time (joint count)
   };
   for (std::size_t i = 0; i + 1 < cases.size(); ++i) {
