@@ -55,6 +55,14 @@ template <typename S> struct EstimatorConfig {
   S rate_gate = S(1.0);            ///< ... and the tool rate below this [rad/s]
   S calibration_s = S(2.0);        ///< start-up levelling and gyro calibration at rest [s]
   S rest_rate = S(0.02);           ///< max |gyro - mean| during calibration for "at rest" [rad/s]
+  /// After the calibration, while the vehicle still sits on the ground: the accelerometer alone
+  /// levels the estimate at levelling_crossover_hz, without the bias integrator and without the
+  /// autopilot's noisier acceleration, for this long [s] (0: none). It ends early when the vehicle
+  /// moves while the camera holds still (the magnitude out of the gate, or rotor ripple). The recenter turns the camera
+  /// within it, and an accelerometer bias tilts the estimate by a different angle in the new
+  /// pose: at the run's crossover that change took tens of seconds to settle.
+  S levelling_s = S(2.0);
+  S levelling_crossover_hz = S(0.5);
   S heading_crossover_hz = S(0.02); ///< yaw slaved to the autopilot's heading at this crossover (when it sends attitude)
   S base_accel_filter_hz = S(30);  ///< low-pass of the base linear acceleration estimate
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
@@ -151,6 +159,10 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (e.aid_bin_ns < 100'000 || e.aid_bin_ns > 50'000'000) return "estimator.aid_bin_ns: must be in [0.1 ms, 50 ms]";
   if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
   if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";
+  if (bad(e.levelling_s) || e.levelling_s < S(0)) return "estimator.levelling_s: must be >= 0";
+  if (bad(e.levelling_crossover_hz) || e.levelling_crossover_hz < e.crossover_hz ||
+      e.levelling_crossover_hz > c.rate_hz / S(20))
+    return "estimator.levelling_crossover_hz: must be in [crossover_hz, rate_hz / 20]";
   if (bad(e.base_accel_filter_hz) || e.base_accel_filter_hz <= S(0))
     return "estimator.base_accel_filter_hz: must be positive";
   if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))

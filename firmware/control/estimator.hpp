@@ -26,6 +26,7 @@ template <typename S> class AttitudeEstimator {
     const S two_pi = S(6.283185307179586);
     kp_ = two_pi * config.crossover_hz;
     ki_ = (two_pi * config.bias_crossover_hz) * (two_pi * config.bias_crossover_hz);
+    kp_level_ = two_pi * config.levelling_crossover_hz;
     af_ = two_pi * config.accel_filter_hz;
     reset();
   }
@@ -40,6 +41,7 @@ template <typename S> class AttitudeEstimator {
     have_time_ = false;
     accel_used_ = false;
     aid_accepted_ = false;
+    levelling_ = false;
     for (AidBin& b : bins_) b = AidBin{};
     last_bin_ = 0;
     have_record_ = false;
@@ -110,15 +112,31 @@ template <typename S> class AttitudeEstimator {
     const S k_fast = S(2) * af_ * dt / (S(1) + S(2) * af_ * dt);
     accel_norm_fast_ += k_fast * (f_raw.norm() - accel_norm_fast_);
     const S gate = config_.accel_gate * config_.gravity;
-    // Aided, the autopilot's acceleration corrects the tilt instead (aid()); the gyro holds it in between.
-    accel_used_ = !aided_ && std::abs(n - config_.gravity) < gate &&
+    // Levelling ends at its time, or at a sign that the vehicle moves while the camera has held
+    // still for a quarter second: the accelerometer's magnitude out of the gate, or its ripple
+    // about the low-passed magnitude (rotor vibration) above a quarter of the gate. While the
+    // camera itself turns (the recenter), and shortly after, its lever arm's acceleration only
+    // closes the gate for those samples.
+    if (levelling_) {
+      const S ripple = sample.accel.norm() - n, k_ripple = dt / (dt + S(0.05));
+      ripple_sq_ += k_ripple * (ripple * ripple - ripple_sq_);
+      if (!(w.norm() < S(0.1) * config_.rate_gate)) still_since_ns_ = sample.timestamp_ns;
+      const bool moving = !(std::abs(n - config_.gravity) < gate) || !(std::abs(accel_norm_fast_ - config_.gravity) < gate) ||
+                          !(ripple_sq_ < S(0.0625) * gate * gate);
+      if ((moving && sample.timestamp_ns - still_since_ns_ >= kStillNs) ||
+          !(hal::seconds<S>(sample.timestamp_ns - levelling_start_ns_) < config_.levelling_s))
+        levelling_ = false;
+    }
+    // Aided, the autopilot's acceleration corrects the tilt instead (aid()); the gyro holds it in
+    // between. Levelling (at rest) uses the accelerometer whether aided or not.
+    accel_used_ = (!aided_ || levelling_) && std::abs(n - config_.gravity) < gate &&
                   std::abs(accel_norm_fast_ - config_.gravity) < gate && w.norm() < config_.rate_gate;
     if (accel_used_) {
       const Vec3<S> u_meas = f / n;
       const Vec3<S> u_pred = R_.row(2).transpose();
       const Vec3<S> sigma = u_meas.cross(u_pred);
-      bias_ -= ki_ * sigma * dt;
-      R_ = mul<S>(R_, so3::exp<S>(Vec3<S>(kp_ * sigma * dt)));
+      if (!levelling_) bias_ -= ki_ * sigma * dt;  // the calibrated bias stands while levelling
+      R_ = mul<S>(R_, so3::exp<S>(Vec3<S>((levelling_ ? kp_level_ : kp_) * sigma * dt)));
     }
     orthonormalize<S>(R_);
   }
@@ -186,7 +204,7 @@ template <typename S> class AttitudeEstimator {
  private:
   bool apply_aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
     aid_accepted_ = false;
-    if (phase_ != Phase::running) return false;
+    if (phase_ != Phase::running || levelling_) return false;  // levelling: the accelerometer at rest is better
     const std::int64_t bin = config_.aid_bin_ns;
     const std::int64_t first = floor_div(from_ns, bin), last = floor_div(to_ns - 1, bin);
     if (last - first + 1 > kAidBins || last_bin_ - first >= kAidBins) return false;
@@ -235,6 +253,8 @@ template <typename S> class AttitudeEstimator {
 
   Phase phase() const { return phase_; }
   bool ready() const { return phase_ == Phase::running; }
+  /// In the levelling after the calibration (EstimatorConfig::levelling_s).
+  bool levelling() const { return levelling_; }
   /// Tool orientation in the world, R_t (eq 100).
   const Mat3<S>& orientation() const { return R_; }
   /// Bias-corrected body rate of the tool, omega_{b_t} in {t} [rad/s].
@@ -360,10 +380,14 @@ template <typename S> class AttitudeEstimator {
     accel_rate_.setZero();
     accel_norm_fast_ = a.norm();
     phase_ = Phase::running;
+    levelling_ = config_.levelling_s > S(0);
+    levelling_start_ns_ = s.timestamp_ns;
+    ripple_sq_ = S(0);
+    still_since_ns_ = s.timestamp_ns;
   }
 
   EstimatorConfig<S> config_{};
-  S kp_ = S(0), ki_ = S(0), af_ = S(31.4);
+  S kp_ = S(0), ki_ = S(0), kp_level_ = S(0), af_ = S(31.4);
   Vec3<S> accel_f_ = Vec3<S>::Zero(), accel_rate_ = Vec3<S>::Zero();
   S accel_norm_fast_ = S(0);
   Phase phase_ = Phase::calibrating;
@@ -374,7 +398,11 @@ template <typename S> class AttitudeEstimator {
   Mat3<S> calibration_first_R_ = Mat3<S>::Identity(), calibration_prev_R_ = Mat3<S>::Identity();
   Vec3<S> joint_turn_ = Vec3<S>::Zero();  ///< the joints' rotation over the calibration, in {t} [rad]
   std::uint32_t count_ = 0, restarts_ = 0;
-  hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0;
+  hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0, levelling_start_ns_ = 0;
+  bool levelling_ = false;
+  static constexpr hal::TimeNs kStillNs = 250'000'000;  ///< levelling: the camera still this long before motion is judged
+  hal::TimeNs still_since_ns_ = 0;
+  S ripple_sq_ = S(0);  ///< mean square of |a| about its low-passed value while levelling [m^2/s^4]
   bool have_time_ = false;
   bool accel_used_ = false;
   bool aided_ = false, aid_accepted_ = false;

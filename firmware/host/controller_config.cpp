@@ -51,6 +51,8 @@ void read_controller_settings(toml_read::Reader& t, ControllerSettings& s) {
     s.accel_gate = e->number("accel_gate", s.accel_gate, 0, 10, true);
     s.rate_gate = e->number("rate_gate", s.rate_gate, 0, kHuge, true);
     s.calibration = e->number("calibration", s.calibration, 0, 1e4);
+    s.levelling = e->number("levelling", s.levelling, 0, 1e4);
+    s.levelling_crossover_hz = e->number("levelling_crossover_hz", s.levelling_crossover_hz, 0, kHuge, true);
     s.base_accel_filter_hz = e->number("base_accel_filter_hz", s.base_accel_filter_hz, 0, kHuge, true);
     s.base_angular_accel_filter_hz =
         e->number("base_angular_accel_filter_hz", s.base_angular_accel_filter_hz, 0, kHuge, true);

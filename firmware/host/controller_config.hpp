@@ -38,7 +38,8 @@ struct ControllerSettings {
   // [controller.estimator]
   double crossover_hz = kEstimatorDefaults.crossover_hz, bias_crossover_hz = kEstimatorDefaults.bias_crossover_hz,
          accel_gate = kEstimatorDefaults.accel_gate, rate_gate = kEstimatorDefaults.rate_gate,
-         calibration = kEstimatorDefaults.calibration_s;
+         calibration = kEstimatorDefaults.calibration_s, levelling = kEstimatorDefaults.levelling_s,
+         levelling_crossover_hz = kEstimatorDefaults.levelling_crossover_hz;
   double base_accel_filter_hz = kEstimatorDefaults.base_accel_filter_hz,
          base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz;
   // [controller.setpoint]
@@ -75,6 +76,8 @@ template <int N> control::ControllerConfig<double, N> to_controller_config(const
   cc.estimator.accel_gate = s.accel_gate;
   cc.estimator.rate_gate = s.rate_gate;
   cc.estimator.calibration_s = s.calibration;
+  cc.estimator.levelling_s = s.levelling;
+  cc.estimator.levelling_crossover_hz = s.levelling_crossover_hz;
   cc.estimator.base_accel_filter_hz = s.base_accel_filter_hz;
   cc.estimator.base_angular_accel_filter_hz = s.base_angular_accel_filter_hz;
   cc.setpoint.max_rate = s.max_rate_dps * kDeg;

@@ -304,6 +304,8 @@ template <typename S, int N> control::ControllerConfig<S, N> controller_config(c
   cc.estimator.accel_gate = S(sc.accel_gate);
   cc.estimator.rate_gate = S(sc.rate_gate);
   cc.estimator.calibration_s = S(sc.calibration);
+  cc.estimator.levelling_s = S(sc.levelling);
+  cc.estimator.levelling_crossover_hz = S(sc.levelling_crossover_hz);
   cc.estimator.base_accel_filter_hz = S(sc.base_accel_filter_hz);
   cc.estimator.base_angular_accel_filter_hz = S(sc.base_angular_accel_filter_hz);
   cc.setpoint.max_rate = S(sc.max_rate_dps * kDeg);

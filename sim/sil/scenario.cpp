@@ -193,11 +193,11 @@ Scenario parse(const std::string& text, const std::string& file) {
     t->finish();
   }
   r.finish();
-  const double calib_end = sc.calibration + 0.05;
+  const double calib_end = sc.calibration + sc.levelling + 0.05;
   if (sc.startup < calib_end + sc.spinup)
     r.fail(r.node("startup"), "startup",
-           "must leave room for the gyro calibration at rest (controller.estimator.calibration) and the spin-up "
-           "(base.spinup): at least " + std::to_string(calib_end + sc.spinup) + " s");
+           "must leave room for the gyro calibration and the levelling at rest (controller.estimator.calibration, "
+           "levelling) and the spin-up (base.spinup): at least " + std::to_string(calib_end + sc.spinup) + " s");
   {
     // The supervisor's IMU watchdog counts from a sample's timestamp: the latency, the gap to
     // the next sample and one tick's wait for it must fit in imu_timeout, or the loop faults

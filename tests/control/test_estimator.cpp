@@ -38,6 +38,7 @@ template <typename S> hal::ImuSample<S> sample(const Mat3<double>& R, const Vec3
 template <typename S> EstimatorConfig<S> fast_aiding_config() {
   EstimatorConfig<S> cfg;
   cfg.calibration_s = S(0);
+  cfg.levelling_s = S(0);  // aid() from the first sample
   cfg.crossover_hz = S(0.5);
   cfg.bias_crossover_hz = S(0.1);
   return cfg;
@@ -315,6 +316,7 @@ TYPED_TEST(EstimatorTest, AidRefusesUncoveredWindowsAndTurns) {
   AttitudeEstimator<S> est;
   EstimatorConfig<S> cfg;
   cfg.calibration_s = S(0);
+  cfg.levelling_s = S(0);
   est.configure(cfg);
   est.set_aided(true);
   const Mat3<double> I = Mat3<double>::Identity();
@@ -359,6 +361,89 @@ TYPED_TEST(EstimatorTest, RotorVibrationDoesNotTiltTheEstimate) {
   const double filtered = run(5), open = run(240);
   EXPECT_LT(filtered, 6e-5);  // 0.003 deg
   EXPECT_GT(open, 10 * filtered);
+}
+
+// An accelerometer bias tilts the estimate by its part across gravity, and that part changes when
+// the camera turns after the calibration (the recenter): at the run's 0.02 Hz crossover the
+// estimate then crept toward its new steady state for tens of seconds (0.1 deg over a 10 s score
+// in the SIL). The levelling after the calibration settles it at rest, and the run's filter
+// then starts where it will stay. Aided, the levelling uses the accelerometer too (the
+// autopilot's acceleration is noisier at rest) and aid() waits for its end.
+TYPED_TEST(EstimatorTest, LevellingSettlesTheAccelerometerBiasAfterTheCameraTurns) {
+  using S = TypeParam;
+  const Vec3<double> b(0.01, -0.02, 0.06);  // accelerometer bias in {t} [m/s^2]
+  const Vec3<double> w_turn(0, 2.0, 0);     // the recenter: 60 deg about y at 2 rad/s
+  const int turn_ms = 524;
+  struct Outcome {
+    double at_end, later, aid_during, aid_after;
+  };
+  auto run = [&](double levelling_s, bool aided) {
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0.5);
+    cfg.levelling_s = S(levelling_s);
+    est.configure(cfg);
+    est.set_aided(aided);
+    Mat3<double> R = Mat3<double>::Identity();
+    std::int64_t t = 0;
+    auto step = [&](const Vec3<double>& w) {
+      R = R * so3::exp<double>(Vec3<double>(w * 1e-3));
+      hal::ImuSample<S> smp = sample<S>(R, w, t += kMs);
+      smp.accel += b.cast<S>();
+      est.update(smp);
+    };
+    while (!est.ready()) step(Vec3<double>::Zero());
+    const std::int64_t ready_ns = t;
+    for (int k = 0; k < turn_ms; ++k) step(w_turn);
+    // The estimate's up against the biased accelerometer's: zero at the filter's steady state.
+    auto mismatch = [&]() {
+      const Vec3<double> u_meas = (R.transpose() * Vec3<double>(0, 0, 9.81) + b).normalized();
+      const Vec3<double> u_est = est.orientation().template cast<double>().row(2).transpose();
+      return std::atan2(u_meas.cross(u_est).norm(), u_meas.dot(u_est));
+    };
+    Outcome o{};
+    const Vec3<S> expected = (Vec3<double>(0, 0, 9.81) + R * b).cast<S>();  // the IMU's own view: no correction
+    while (t < ready_ns + 1900 * kMs) step(Vec3<double>::Zero());
+    o.aid_during = est.aid(t - 40 * kMs, t - 20 * kMs, expected) ? 1 : 0;
+    while (t < ready_ns + 2100 * kMs) step(Vec3<double>::Zero());
+    o.at_end = mismatch();
+    o.aid_after = est.aid(t - 40 * kMs, t - 20 * kMs, expected) ? 1 : 0;
+    while (t < ready_ns + 12100 * kMs) step(Vec3<double>::Zero());
+    o.later = mismatch();
+    return o;
+  };
+  const Outcome with = run(2.0, true), without = run(0.0, false);
+  EXPECT_LT(with.at_end, 2e-4) << "levelled at rest";
+  EXPECT_LT(std::abs(with.later - with.at_end), 2e-4) << "and no creep after";
+  EXPECT_EQ(with.aid_during, 0) << "aid() waits for the levelling";
+  EXPECT_EQ(with.aid_after, 1);
+  // Without (unaided, the filter corrects every sample): the turn moved b's part across g by
+  // 4.8 mrad; 2 s later the estimate is still 3.7 mrad off, and creeping.
+  EXPECT_GT(without.at_end, 2.5e-3);
+  EXPECT_GT(without.at_end - without.later, 1e-3);
+}
+
+// Levelling ends when the vehicle moves while the camera holds still: rotor vibration (the
+// accelerometer's ripple) or an acceleration out of the magnitude gate.
+TYPED_TEST(EstimatorTest, LevellingEndsWhenTheVehicleMoves) {
+  using S = TypeParam;
+  for (const int kind : {0, 1, 2}) {  // 0: still, 1: rotor vibration, 2: a 1 m/s^2 climb
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0.2);
+    est.configure(cfg);
+    const Mat3<double> I = Mat3<double>::Identity();
+    std::int64_t t = 0;
+    while (!est.ready()) est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+    ASSERT_TRUE(est.levelling());
+    for (int k = 1; k <= 1000; ++k) {
+      Vec3<double> a = Vec3<double>::Zero();
+      if (kind == 1) a.x() = 2.0 * std::sin(2 * 3.14159265358979 * 120 * k * 1e-3 + 0.3);
+      if (kind == 2 && k > 100) a.z() = 1.0;
+      est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), a));
+    }
+    EXPECT_EQ(est.levelling(), kind == 0) << "kind " << kind;
+  }
 }
 
 TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {

@@ -21,7 +21,7 @@ const std::string kSource = GIMBAL_SOURCE_DIR;
 const std::string kModel = kSource + "/sim/models/gimbal_yrp.urdf";
 
 std::string base_scenario() {
-  return "model = \"" + kModel + "\"\nduration = 0.5\nstartup = 2.6\n[controller.estimator]\ncalibration = 2.0\n";
+  return "model = \"" + kModel + "\"\nduration = 0.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n";
 }
 
 struct BadCase {
@@ -192,7 +192,7 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
   const std::string path = (std::filesystem::temp_directory_path() / "gimbal_rp2_test.urdf").string();
   std::ofstream(path) << urdf;
   const sil::Scenario sc = sil::parse_scenario(
-      "model = \"" + path + "\"\nduration = 3.5\nstartup = 2.6\n[controller.estimator]\ncalibration = 2.0\n"
+      "model = \"" + path + "\"\nduration = 3.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n"
       "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 2.0\nramp = 0.3\namplitude = 120\n",
       "rp2.toml");
   for (const bool use_float : {false, true}) {
