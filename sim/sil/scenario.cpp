@@ -193,11 +193,15 @@ Scenario parse(const std::string& text, const std::string& file) {
     t->finish();
   }
   r.finish();
-  const double calib_end = sc.calibration + sc.levelling + 0.05;
+  const double calib_end = sc.calibration + 0.05;
   if (sc.startup < calib_end + sc.spinup)
     r.fail(r.node("startup"), "startup",
-           "must leave room for the gyro calibration and the levelling at rest (controller.estimator.calibration, "
-           "levelling) and the spin-up (base.spinup): at least " + std::to_string(calib_end + sc.spinup) + " s");
+           "must leave room for the gyro calibration at rest (controller.estimator.calibration) and the spin-up "
+           "(base.spinup): at least " + std::to_string(calib_end + sc.spinup) + " s");
+  // The levelling at rest is cut to what the start-up leaves before the spin-up: it must not run
+  // on into the rotors' vibration and the gusts (a file written for a shorter start-up still runs).
+  const double room = sc.startup - calib_end - sc.spinup;
+  if (sc.levelling > room) sc.levelling = room > 0 ? room : 0;
   {
     // The supervisor's IMU watchdog counts from a sample's timestamp: the latency, the gap to
     // the next sample and one tick's wait for it must fit in imu_timeout, or the loop faults

@@ -73,6 +73,17 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
   }
 }
 
+// A file written for a shorter start-up (the 3 s of before the levelling) still loads: the
+// levelling is cut to what is left before the spin-up, and not run on into the rotors.
+TEST(Scenario, LevellingIsCutToWhatTheStartupLeaves) {
+  const sil::Scenario old = sil::parse_scenario("model = \"" + kModel + "\"\nstartup = 3.0\n", "old.toml");
+  EXPECT_NEAR(old.levelling, 3.0 - 2.0 - 0.05 - 0.5, 1e-12);
+  const sil::Scenario none = sil::parse_scenario("model = \"" + kModel + "\"\nstartup = 2.55\n", "none.toml");
+  EXPECT_EQ(none.levelling, 0.0);
+  const sil::Scenario whole = sil::parse_scenario("model = \"" + kModel + "\"\n", "default.toml");
+  EXPECT_EQ(whole.levelling, 2.0);
+}
+
 sil::RunResult short_run(std::uint64_t seed, bool use_float = false, const std::string& law = "computed_torque") {
   sil::Scenario sc = sil::parse_scenario(base_scenario() +
                                              "[base.vibration]\nangular_rms_dps = [1, 1, 0.5]\nlinear_rms = [0.5, 0.5, 1]\n",
