@@ -243,6 +243,8 @@ int run_sim(const SimOptions& o, std::ostream& out, std::ostream& err) {
     err << "gimbal sim: " << e.what() << '\n';
     return 2;
   }
+  if (o.can_config.empty())  // on the CAN path the IMU is the bus's (gimbal-fw's own checks)
+    for (const std::string& w : sil::scenario_warnings(sc)) err << "gimbal sim: warning: " << sc.file << ": " << w << '\n';
   std::optional<sil::CanRunOptions> can;
   if (!o.can_config.empty()) {
     if (o.use_float) {

@@ -236,6 +236,21 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   }
 }
 
+std::vector<std::string> scenario_warnings(const Scenario& sc) {
+  std::vector<std::string> w;
+  bool vibration = false;
+  for (int a = 0; a < 3; ++a)
+    vibration = vibration || sc.vibration_angular_rms_dps[std::size_t(a)] > 0 || sc.vibration_linear_rms[std::size_t(a)] > 0;
+  if (vibration && sc.vibration_band_hz[1] > sc.imu_rate_hz / 2) {
+    std::ostringstream s;
+    s << "imu.rate_hz: rotor vibration up to " << sc.vibration_band_hz[1] << " Hz is above the IMU's Nyquist frequency ("
+      << sc.imu_rate_hz / 2 << " Hz): it aliases into the attitude estimate (docs/scenarios.md); an IMU's own "
+      << "filter takes out only part of it";
+    w.push_back(s.str());
+  }
+  return w;
+}
+
 Scenario load_scenario(const std::string& path) {
   std::string text;
   try {

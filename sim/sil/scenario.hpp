@@ -121,4 +121,9 @@ Scenario load_scenario(const std::string& path);
 /// The same from TOML text (file is used in messages and to resolve the model path).
 Scenario parse_scenario(const std::string& text, const std::string& file);
 
+/// What a valid scenario still gets wrong for a real gimbal, one line each (`gimbal sim` prints
+/// them as warnings): rotor vibration above the IMU's Nyquist frequency, which the plant's IMU
+/// (it samples the rate, docs/plant.md) aliases into the attitude.
+std::vector<std::string> scenario_warnings(const Scenario& sc);
+
 }  // namespace gimbal::sil

@@ -255,6 +255,17 @@ TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   }
 }
 
+// Rotor vibration above the IMU's Nyquist frequency gets a warning; the shipped scenarios none.
+TEST(Scenario, WarnsOfVibrationAboveTheImusNyquistFrequency) {
+  const std::string vib = base_scenario() + "[base.vibration]\nangular_rms_dps = [1, 1, 0.5]\nband_hz = [80, 200]\n";
+  const std::vector<std::string> w = sil::scenario_warnings(sil::parse_scenario(vib + "[imu]\nrate_hz = 250\n", "w.toml"));
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("aliases"), std::string::npos) << w[0];
+  EXPECT_TRUE(sil::scenario_warnings(sil::parse_scenario(vib + "[imu]\nrate_hz = 500\n", "ok.toml")).empty());
+  for (const char* f : {"hover", "manoeuvre", "steps", "lookdown_pan", "fault"})
+    EXPECT_TRUE(sil::scenario_warnings(sil::load_scenario(kSource + "/sim/scenarios/" + f + ".toml")).empty()) << f;
+}
+
 TEST(SimCommand, ExitCodesAndJson) {
   std::ostringstream out, err;
   cli::SimOptions o;
