@@ -57,40 +57,42 @@ PerJoint read_per_joint(toml_read::Reader& r, const std::string& key, const PerJ
 /// errors). The caller finishes t itself, after reading its own extra keys, if any.
 void read_controller_settings(toml_read::Reader& t, ControllerSettings& s);
 
-/// The controller's configuration at rate_hz from s. torque_limit must have 1 or N values;
-/// validity of the result is control::validate's to say.
-template <int N> control::ControllerConfig<double, N> to_controller_config(const ControllerSettings& s, double rate_hz) {
+/// The controller's configuration at rate_hz from s, in scalar S (double on the host, float
+/// as the MCU runs it). torque_limit must have 1 or N values; validity of the result is
+/// control::validate's to say.
+template <int N, typename S = double>
+control::ControllerConfig<S, N> to_controller_config(const ControllerSettings& s, double rate_hz) {
   constexpr double kDeg = 0.017453292519943295;
-  control::ControllerConfig<double, N> cc;
-  cc.rate_hz = rate_hz;
+  control::ControllerConfig<S, N> cc;
+  cc.rate_hz = S(rate_hz);
   cc.rate_law = s.rate_law == "pid_only" ? control::RateLaw::pid_only : control::RateLaw::computed_torque;
-  cc.tuning.rate_natural_frequency_hz = s.rate_natural_frequency_hz;
-  cc.tuning.rate_damping = s.rate_damping;
-  cc.tuning.pose_bandwidth_hz = s.pose_bandwidth_hz;
+  cc.tuning.rate_natural_frequency_hz = S(s.rate_natural_frequency_hz);
+  cc.tuning.rate_damping = S(s.rate_damping);
+  cc.tuning.pose_bandwidth_hz = S(s.pose_bandwidth_hz);
   cc.pose_law = s.pose_law == "spatial" ? control::PoseLaw::spatial : control::PoseLaw::tool;
-  for (int i = 0; i < N; ++i) cc.torque_limit(i) = s.torque_limit.at(std::size_t(i));
+  for (int i = 0; i < N; ++i) cc.torque_limit(i) = S(s.torque_limit.at(std::size_t(i)));
   cc.angular_accel_feedforward = s.angular_accel_feedforward;
   cc.friction_feedforward = s.friction_feedforward;
-  cc.estimator.crossover_hz = s.crossover_hz;
-  cc.estimator.bias_crossover_hz = s.bias_crossover_hz;
-  cc.estimator.accel_gate = s.accel_gate;
-  cc.estimator.rate_gate = s.rate_gate;
-  cc.estimator.calibration_s = s.calibration;
-  cc.estimator.levelling_s = s.levelling;
-  cc.estimator.levelling_crossover_hz = s.levelling_crossover_hz;
-  cc.estimator.base_accel_filter_hz = s.base_accel_filter_hz;
-  cc.estimator.base_angular_accel_filter_hz = s.base_angular_accel_filter_hz;
-  cc.setpoint.max_rate = s.max_rate_dps * kDeg;
-  cc.setpoint.max_acceleration = s.max_acceleration_dps2 * kDeg;
-  cc.setpoint.follow_deadband = s.follow_deadband_deg * kDeg;
-  cc.setpoint.follow_time_constant = s.follow_time_constant;
-  cc.setpoint.fpv_time_constant = s.fpv_time_constant;
+  cc.estimator.crossover_hz = S(s.crossover_hz);
+  cc.estimator.bias_crossover_hz = S(s.bias_crossover_hz);
+  cc.estimator.accel_gate = S(s.accel_gate);
+  cc.estimator.rate_gate = S(s.rate_gate);
+  cc.estimator.calibration_s = S(s.calibration);
+  cc.estimator.levelling_s = S(s.levelling);
+  cc.estimator.levelling_crossover_hz = S(s.levelling_crossover_hz);
+  cc.estimator.base_accel_filter_hz = S(s.base_accel_filter_hz);
+  cc.estimator.base_angular_accel_filter_hz = S(s.base_angular_accel_filter_hz);
+  cc.setpoint.max_rate = S(s.max_rate_dps * kDeg);
+  cc.setpoint.max_acceleration = S(s.max_acceleration_dps2 * kDeg);
+  cc.setpoint.follow_deadband = S(s.follow_deadband_deg * kDeg);
+  cc.setpoint.follow_time_constant = S(s.follow_time_constant);
+  cc.setpoint.fpv_time_constant = S(s.fpv_time_constant);
   cc.supervisor.action = s.fault_action == "hold" ? control::FaultAction::hold : control::FaultAction::torque_off;
   cc.supervisor.auto_recover = s.auto_recover;
   cc.supervisor.recovery_ns = std::int64_t(s.recovery_time * 1e9);
   cc.supervisor.imu_timeout_ns = std::int64_t(s.imu_timeout * 1e9);
   cc.supervisor.joint_timeout_ns = std::int64_t(s.joint_timeout * 1e9);
-  cc.supervisor.runaway_error = s.runaway_error_deg * kDeg;
+  cc.supervisor.runaway_error = S(s.runaway_error_deg * kDeg);
   cc.supervisor.runaway_time_ns = std::int64_t(s.runaway_time * 1e9);
   return cc;
 }

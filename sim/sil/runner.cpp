@@ -289,37 +289,8 @@ template <typename S, int N> ScenarioPlant<S, N> make_scenario_plant(const Scena
 template ScenarioPlant<double, 3> make_scenario_plant<double, 3>(const Scenario&, const host::UrdfChain&);
 
 template <typename S, int N> control::ControllerConfig<S, N> controller_config(const Scenario& sc, const std::string& law) {
-  control::ControllerConfig<S, N> cc;
-  cc.rate_hz = S(sc.control_hz);
-  cc.tuning.rate_natural_frequency_hz = S(sc.rate_natural_frequency_hz);
-  cc.tuning.rate_damping = S(sc.rate_damping);
-  cc.tuning.pose_bandwidth_hz = S(sc.pose_bandwidth_hz);
-  cc.pose_law = sc.pose_law == "spatial" ? control::PoseLaw::spatial : control::PoseLaw::tool;
-  cc.rate_law = law == "pid_only" ? control::RateLaw::pid_only : control::RateLaw::computed_torque;
-  for (int i = 0; i < N; ++i) cc.torque_limit(i) = S(sc.torque_limit.at(std::size_t(i)));
-  cc.angular_accel_feedforward = sc.angular_accel_feedforward;
-  cc.friction_feedforward = sc.friction_feedforward;
-  cc.estimator.crossover_hz = S(sc.crossover_hz);
-  cc.estimator.bias_crossover_hz = S(sc.bias_crossover_hz);
-  cc.estimator.accel_gate = S(sc.accel_gate);
-  cc.estimator.rate_gate = S(sc.rate_gate);
-  cc.estimator.calibration_s = S(sc.calibration);
-  cc.estimator.levelling_s = S(sc.levelling);
-  cc.estimator.levelling_crossover_hz = S(sc.levelling_crossover_hz);
-  cc.estimator.base_accel_filter_hz = S(sc.base_accel_filter_hz);
-  cc.estimator.base_angular_accel_filter_hz = S(sc.base_angular_accel_filter_hz);
-  cc.setpoint.max_rate = S(sc.max_rate_dps * kDeg);
-  cc.setpoint.max_acceleration = S(sc.max_acceleration_dps2 * kDeg);
-  cc.setpoint.follow_deadband = S(sc.follow_deadband_deg * kDeg);
-  cc.setpoint.follow_time_constant = S(sc.follow_time_constant);
-  cc.setpoint.fpv_time_constant = S(sc.fpv_time_constant);
-  cc.supervisor.action = sc.fault_action == "hold" ? control::FaultAction::hold : control::FaultAction::torque_off;
-  cc.supervisor.auto_recover = sc.auto_recover;
-  cc.supervisor.recovery_ns = std::int64_t(sc.recovery_time * 1e9);
-  cc.supervisor.imu_timeout_ns = std::int64_t(sc.imu_timeout * 1e9);
-  cc.supervisor.joint_timeout_ns = std::int64_t(sc.joint_timeout * 1e9);
-  cc.supervisor.runaway_error = S(sc.runaway_error_deg * kDeg);
-  cc.supervisor.runaway_time_ns = std::int64_t(sc.runaway_time * 1e9);
+  control::ControllerConfig<S, N> cc = host::to_controller_config<N, S>(sc, sc.control_hz);
+  cc.rate_law = law == "pid_only" ? control::RateLaw::pid_only : control::RateLaw::computed_torque;  // --compare, --baseline
   return cc;
 }
 
