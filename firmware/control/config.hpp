@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/model.hpp"
+#include "hal/types.hpp"
 
 #include <cstdint>
 
@@ -47,6 +48,9 @@ template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
   return Gains<S>{S(2) * t.rate_damping * wn, wn * wn, two_pi * t.pose_bandwidth_hz};
 }
 
+/// Ticks of joint states the controller keeps to match an IMU sample with its instant (JointHistory).
+inline constexpr int kJointHistoryTicks = 64;
+
 template <typename S> struct EstimatorConfig {
   S crossover_hz = S(0.02);        ///< complementary-filter crossover (accelerometer vs gyro)
   S bias_crossover_hz = S(0.004);  ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
@@ -68,6 +72,16 @@ template <typename S> struct EstimatorConfig {
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
   S gravity = S(9.81);             ///< |g| [m/s^2]
   S max_dt = S(0.02);              ///< longer gaps between IMU samples are not integrated [s]
+  /// From an IMU sample's instant to its HAL timestamp [ns]: 0 when the backend stamps the
+  /// instant (the plant simulator), the sensor's filter delay plus the transport when it stamps
+  /// the reception (a CAN IMU: the frame's receive time).
+  std::int64_t imu_latency_ns = 0;
+  /// Bring the tool estimate from the IMU sample's instant to the tick's: the base's attitude and
+  /// rate at the sample instant (the estimate with the joint states of that instant, from the
+  /// last ticks' record), propagated by the base rate over the sample's age, with the joints of
+  /// now. The motors' own effect on the camera then enters the loops without the IMU's latency
+  /// (docs/tuning.md, "IMU latency"); false: the estimate as of the sample drives the loops.
+  bool latency_compensation = true;
   /// aid(): the IMU's world-frame specific force is kept in bins this long (128 of them: the
   /// autopilot's latency plus averaging window must stay below 128 x this) [ns]
   std::int64_t aid_bin_ns = 2'000'000;
@@ -168,6 +182,7 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))
     return "estimator.base_angular_accel_filter_hz: must be positive";
   if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
+  if (e.imu_latency_ns < 0 || e.imu_latency_ns > 100'000'000) return "estimator.imu_latency: must be in [0, 100 ms]";
   const SetpointConfig<S>& s = c.setpoint;
   if (bad(s.max_rate) || s.max_rate <= S(0)) return "setpoint.max_rate: must be positive";
   if (bad(s.max_acceleration) || s.max_acceleration <= S(0)) return "setpoint.max_acceleration: must be positive";
@@ -182,6 +197,11 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (v.runaway_time_ns <= 0) return "supervisor.runaway_time: must be positive";
   if (v.recovery_ns < 0) return "supervisor.recovery_time: must be >= 0";
   if (bad(v.runaway_error) || v.runaway_error <= S(0)) return "supervisor.runaway_error: must be positive";
+  // The oldest sample the loop uses is imu_timeout + imu_latency old: the joint record must reach it.
+  if (e.latency_compensation &&
+      hal::nanoseconds<S>(v.imu_timeout_ns + e.imu_latency_ns) * S(1e-9) > S(kJointHistoryTicks - 1) / c.rate_hz)
+    return "supervisor.imu_timeout: with estimator.imu_latency, longer than the joint record the latency "
+           "compensation keeps (63 ticks)";
   return nullptr;
 }
 

@@ -60,6 +60,11 @@ template <typename S, int N> struct RateOutput {
   VecN<S, N> unlimited = VecN<S, N>::Zero();     ///< before the torque limit [N m]
   VecN<S, N> qdd = VecN<S, N>::Zero();           ///< joint accelerations the law asked for [rad/s^2]
   Vec3<S> rate_error = Vec3<S>::Zero();          ///< e_w (eq 110) [rad/s]
+  /// The tool's angular acceleration this command makes, as the law's model has it (in {t}, the
+  /// base's motion compensated): nu of eq 112 for computed torque, scaled down by the worst joint's
+  /// limited / asked torque when saturated; zero for the baseline, which has no model (its torque
+  /// also fights gravity, friction and the base's motion, in unknown parts) [rad/s^2].
+  Vec3<S> tool_accel = Vec3<S>::Zero();
   S manipulability = S(0);                       ///< sqrt(det) of J_omega's Gram matrix
   bool saturated = false;
 };
@@ -136,6 +141,7 @@ template <typename S, int N> class RateController {
           out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * smooth_sign<S>(qd_ref(i) / friction_velocity_);
       }
       out_.saturated = limit();
+      out_.tool_accel = saturation_scale() * nu;
       if (!out_.saturated) integral_ = integral;  // conditional integration (anti-windup)
     } else {
       // PID-only baseline: per-joint PI on the joint-mapped rate error, constant axis inertia,
@@ -150,6 +156,7 @@ template <typename S, int N> class RateController {
       out_.qdd = acc;
       out_.unlimited = axis_inertia_.cwiseProduct(acc);
       out_.saturated = limit();
+      out_.tool_accel.setZero();  // the baseline has no model to predict its effect with
       if (!out_.saturated) joint_integral_ = integral;
     }
     return out_;
@@ -162,6 +169,17 @@ template <typename S, int N> class RateController {
   const Vec3<S>& integral() const { return integral_; }
 
  private:
+  // The smallest limited / asked torque ratio over the joints (1 unsaturated).
+  S saturation_scale() const {
+    S r = S(1);
+    if (!out_.saturated) return r;
+    for (int i = 0; i < N; ++i) {
+      const S a = std::abs(out_.unlimited(i));
+      if (a > S(0) && std::abs(out_.torque(i)) < r * a) r = std::abs(out_.torque(i)) / a;
+    }
+    return r;
+  }
+
   bool limit() {
     bool sat = false;
     for (int i = 0; i < N; ++i) {

@@ -42,6 +42,8 @@ struct ControllerSettings {
          levelling_crossover_hz = kEstimatorDefaults.levelling_crossover_hz;
   double base_accel_filter_hz = kEstimatorDefaults.base_accel_filter_hz,
          base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz;
+  double imu_latency = 0;  ///< [s]
+  bool latency_compensation = kEstimatorDefaults.latency_compensation;
   // [controller.setpoint]
   double max_rate_dps = 170, max_acceleration_dps2 = 1700, follow_deadband_deg = 2, follow_time_constant = 0.5,
          fpv_time_constant = 0.15;
@@ -82,6 +84,8 @@ control::ControllerConfig<S, N> to_controller_config(const ControllerSettings& s
   cc.estimator.levelling_crossover_hz = S(s.levelling_crossover_hz);
   cc.estimator.base_accel_filter_hz = S(s.base_accel_filter_hz);
   cc.estimator.base_angular_accel_filter_hz = S(s.base_angular_accel_filter_hz);
+  cc.estimator.imu_latency_ns = std::int64_t(s.imu_latency * 1e9 + 0.5);
+  cc.estimator.latency_compensation = s.latency_compensation;
   cc.setpoint.max_rate = S(s.max_rate_dps * kDeg);
   cc.setpoint.max_acceleration = S(s.max_acceleration_dps2 * kDeg);
   cc.setpoint.follow_deadband = S(s.follow_deadband_deg * kDeg);

@@ -268,6 +268,7 @@ TYPED_TEST(ControllerTest, NoInputMakesANanTorque) {
   cfg.supervisor.auto_recover = true;
   cfg.supervisor.recovery_ns = 2 * kMs;
   cfg.supervisor.action = FaultAction::hold;
+  cfg.estimator.imu_latency_ns = 2 * kMs;  // the latency compensation's prediction on every tick
   Rig<S> rig(cfg);
   const S specials[] = {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
                         -std::numeric_limits<S>::infinity(), S(1e30), S(-1e30), S(1e-30),
@@ -343,7 +344,27 @@ TYPED_TEST(ControllerTest, ConfigurationErrorsNameTheField) {
   err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
   ASSERT_NE(err, nullptr);
   EXPECT_NE(std::string(err).find("torque_limit"), std::string::npos) << err;
+  cfg = ControllerConfig<S, 3>{};
+  cfg.estimator.imu_latency_ns = -1;
+  err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
+  ASSERT_NE(err, nullptr);
+  EXPECT_NE(std::string(err).find("estimator.imu_latency"), std::string::npos) << err;
+  // The latency compensation's record (63 ticks: 7.9 ms at 8 kHz) must reach the oldest sample used.
+  cfg = ControllerConfig<S, 3>{};
+  cfg.rate_hz = S(8000);
+  cfg.supervisor.imu_timeout_ns = 6'000'000;
+  cfg.estimator.imu_latency_ns = 2'000'000;
+  err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
+  ASSERT_NE(err, nullptr);
+  EXPECT_NE(std::string(err).find("supervisor.imu_timeout"), std::string::npos) << err;
+  cfg.estimator.imu_latency_ns = 1'000'000;
+  EXPECT_EQ(ctl.configure(cfg, test::gimbal_model().template cast<S>()), nullptr);
+  cfg.estimator.imu_latency_ns = 2'000'000;
+  cfg.estimator.latency_compensation = false;
+  EXPECT_EQ(ctl.configure(cfg, test::gimbal_model().template cast<S>()), nullptr);
   // Unconfigured, it never drives.
+  cfg.torque_limit(1) = std::numeric_limits<S>::quiet_NaN();
+  ASSERT_NE(ctl.configure(cfg, test::gimbal_model().template cast<S>()), nullptr);
   Inputs<S, 3> in;
   ctl.start();
   EXPECT_FALSE(ctl.tick(in).drives_enabled);

@@ -47,6 +47,8 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
       // A 100 Hz IMU against the 5 ms watchdog: every healthy gap would be a fault.
       {base_scenario() + "[imu]\nrate_hz = 100\n", "imu.rate_hz: 100 Hz with imu.latency_ms 0 leaves samples up to 11 ms"},
       {base_scenario() + "[imu]\nlatency_ms = 4.5\n", "longer than controller.imu_timeout (5 ms)"},
+      {base_scenario() + "imu_latency = 0.5\n", "controller.estimator.imu_latency: must be in [0, 0.1]"},
+      {base_scenario() + "latency_compensation = 1\n", "controller.estimator.latency_compensation: must be"},
       {base_scenario() + "[motor]\nviscous = [0.1, 0.2]\n", ""},  // caught at run time (joint count)
   };
   for (std::size_t i = 0; i + 1 < cases.size(); ++i) {
@@ -252,6 +254,32 @@ TEST(Runner, ShippedScenariosMeetTheirExpectations) {
       }
       EXPECT_TRUE(r.active_at.has_value()) << f;
     }
+  }
+}
+
+// A 3 ms IMU latency (a CAN IMU's filter and transport): with the latency compensation (the
+// default) the camera holds through a 120 deg/s yaw step on a vibrating vehicle as it does with
+// none; without it the rate loop, short of phase margin, rings at ten times the error.
+TEST(Runner, LatencyCompensationHoldsTheCameraWithAThreeMillisecondImu) {
+  const std::string text = base_scenario() +
+                           "latency_compensation = COMP\n"
+                           "[base.vibration]\nangular_rms_dps = [1.5, 1.5, 0.8]\nlinear_rms = [1.0, 1.0, 2.0]\n"
+                           "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 1.0\nramp = 0.3\n"
+                           "amplitude = 120\n[imu]\nlatency_ms = 3\n";
+  auto with = [&](const char* comp) {
+    std::string t = text;
+    t.replace(t.find("duration = 0.5"), 14, "duration = 2.0");
+    t.replace(t.find("COMP"), 4, comp);
+    return sil::parse_scenario(t, "latency.toml");
+  };
+  for (const bool use_float : {false, true}) {
+    sil::RunOptions o;
+    o.use_float = use_float;
+    const sil::RunResult on = sil::run_scenario(with("true"), o), off = sil::run_scenario(with("false"), o);
+    EXPECT_EQ(on.final_state, "active") << on.scalar;
+    EXPECT_LT(on.error.max, 0.08) << on.scalar << ", deg";  // measured 0.036 (double), 0.035 (float)
+    EXPECT_GT(off.error.max, 0.3) << off.scalar << ", deg";  // measured 0.55, 0.56
+    std::printf("%s: peak %.4f deg compensated, %.4f deg not\n", on.scalar.c_str(), on.error.max, off.error.max);
   }
 }
 
