@@ -48,8 +48,8 @@ template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
   return Gains<S>{S(2) * t.rate_damping * wn, wn * wn, two_pi * t.pose_bandwidth_hz};
 }
 
-/// Ticks of joint states the controller keeps to match an IMU sample with its instant (JointHistory).
-inline constexpr int kJointHistoryTicks = 64;
+/// Ticks of commands the controller keeps to predict across the IMU's latency (CommandHistory).
+inline constexpr int kCommandHistoryTicks = 32;
 
 template <typename S> struct EstimatorConfig {
   S crossover_hz = S(0.02);        ///< complementary-filter crossover (accelerometer vs gyro)
@@ -76,11 +76,11 @@ template <typename S> struct EstimatorConfig {
   /// instant (the plant simulator), the sensor's filter delay plus the transport when it stamps
   /// the reception (a CAN IMU: the frame's receive time).
   std::int64_t imu_latency_ns = 0;
-  /// Bring the tool estimate from the IMU sample's instant to the tick's: the base's attitude and
-  /// rate at the sample instant (the estimate with the joint states of that instant, from the
-  /// last ticks' record), propagated by the base rate over the sample's age, with the joints of
-  /// now. The motors' own effect on the camera then enters the loops without the IMU's latency
-  /// (docs/tuning.md, "IMU latency"); false: the estimate as of the sample drives the loops.
+  /// Bring the tool estimate from the IMU sample's instant to the tick's: the sample's rate plus
+  /// what the commands given since add by the computed-torque law's model, and the attitude by
+  /// that rate over the sample's age (a Smith predictor). The motors' own effect on the camera
+  /// then enters the loops without the IMU's latency (docs/tuning.md, "IMU latency"); false (and
+  /// always for the PID-only baseline): the estimate as of the sample drives the loops.
   bool latency_compensation = true;
   /// aid(): the IMU's world-frame specific force is kept in bins this long (128 of them: the
   /// autopilot's latency plus averaging window must stay below 128 x this) [ns]
@@ -197,11 +197,12 @@ template <typename S, int N> inline const char* validate(const ControllerConfig<
   if (v.runaway_time_ns <= 0) return "supervisor.runaway_time: must be positive";
   if (v.recovery_ns < 0) return "supervisor.recovery_time: must be >= 0";
   if (bad(v.runaway_error) || v.runaway_error <= S(0)) return "supervisor.runaway_error: must be positive";
-  // The oldest sample the loop uses is imu_timeout + imu_latency old: the joint record must reach it.
+  // A sample is at least imu_latency and a tick old: the latency compensation's record (31 tick
+  // intervals) must reach that with a tick to spare (older ones, after a gap, are predicted over
+  // the record only).
   if (e.latency_compensation &&
-      hal::nanoseconds<S>(v.imu_timeout_ns + e.imu_latency_ns) * S(1e-9) > S(kJointHistoryTicks - 1) / c.rate_hz)
-    return "supervisor.imu_timeout: with estimator.imu_latency, longer than the joint record the latency "
-           "compensation keeps (63 ticks)";
+      hal::nanoseconds<S>(e.imu_latency_ns) * S(1e-9) > S(kCommandHistoryTicks - 3) / c.rate_hz)
+    return "estimator.imu_latency: above the latency compensation's 29 ticks";
   return nullptr;
 }
 

@@ -4,7 +4,7 @@
 #pragma once
 
 #include "estimator.hpp"
-#include "joint_history.hpp"
+#include "command_history.hpp"
 #include "pose_law.hpp"
 #include "rate_law.hpp"
 #include "setpoint.hpp"
@@ -114,7 +114,7 @@ template <typename S, int N> class Controller {
         qd_(i) = j.velocity;
       }
     }
-    history_.push(in.now_ns, q_, qd_);
+    history_.push(in.now_ns);
     const bool active = state_ == hal::Lifecycle::active;
     const FaultReason cause = supervisor_.check(in.now_ns, in.imu, in.imu_new, in.joints, out_.pointing_error, active);
 
@@ -128,32 +128,15 @@ template <typename S, int N> class Controller {
     estimator_.set_aided(aiding);
     tool_kinematics<S, N>(model_, data_, q_);
     if (in.imu_new && cause != FaultReason::non_finite_input) {
-      // Compensating the latency: a good sample's instant, and the joint states of that instant
-      // from the record of the last ticks.
-      const hal::TimeNs instant = sample_instant(in.imu.timestamp_ns);
-      if (compensate_ && in.imu.valid && in.imu.gyro.allFinite() && in.imu.accel.allFinite() && instant > sample_ns_ &&
-          instant <= in.now_ns) {
-        sample_ns_ = instant;
-        history_.at(sample_ns_, q_sample_, qd_sample_);
-        sample_kinematics_ = false;
-      }
-    }
-    // The joint states the estimate goes with: the IMU sample's instant's, or now's (the same for
-    // a sample of this tick's instant; computed once, by the first later tick, otherwise).
-    const bool at_sample = sampled() && sample_ns_ < in.now_ns;
-    if (at_sample && !sample_kinematics_) {
-      tool_kinematics<S, N>(model_, data_sample_, q_sample_);
-      sample_kinematics_ = true;
-    }
-    const Data<S, N>& ds = at_sample ? data_sample_ : data_;
-    const VecN<S, N>& qds = at_sample ? qd_sample_ : qd_;
-    const hal::TimeNs sample_now = sampled() ? sample_ns_ : in.now_ns;
-    if (in.imu_new && cause != FaultReason::non_finite_input) {
       hal::ImuSample<S> imu = in.imu;  // on the clock of its instant
       imu.timestamp_ns = sample_instant(in.imu.timestamp_ns);
+      // The instant the latency compensation predicts from: a good sample's.
+      if (compensate_ && imu.valid && imu.gyro.allFinite() && imu.accel.allFinite() && imu.timestamp_ns > sample_ns_ &&
+          imu.timestamp_ns <= in.now_ns)
+        sample_ns_ = imu.timestamp_ns;
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
-      estimator_.update(imu, Vec3<S>::Zero(), ds.tool.R);
+      estimator_.update(imu, Vec3<S>::Zero(), data_.tool.R);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
     if (aiding && vehicle->timestamp_ns > last_vehicle_ns_) {
@@ -167,22 +150,21 @@ template <typename S, int N> class Controller {
     }
     if (vehicle != nullptr) last_vehicle_ns_ = vehicle->timestamp_ns > last_vehicle_ns_ ? vehicle->timestamp_ns : last_vehicle_ns_;
     out_.estimator_ready = estimator_.ready();
-    base_.update(ds.tool, ds.body_jacobian, qds, estimator_.orientation(), estimator_.rate(),
-                 accel_, vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
+    base_.update(data_.tool, data_.body_jacobian, qd_, estimator_.orientation(), estimator_.rate(), accel_,
+                 vehicle != nullptr && vehicle->quaternion_wxyz.allFinite() ? vehicle : nullptr);
     // The lever arm's acceleration lags by the differentiator's delay: recorded at the time it is of.
-    if (aiding) estimator_.record_compensation(sample_now - base_.lag_ns(), base_.lever_acceleration());
+    if (aiding) estimator_.record_compensation(in.now_ns - base_.lag_ns(), base_.lever_acceleration());
     // The autopilot's attitude, when it sends one, defines the world's heading: aligned at once
     // before the first activation, then followed slowly (the gyro holds yaw in between).
     if (vehicle != nullptr && estimator_.ready() && vehicle->quaternion_wxyz.allFinite() &&
         vehicle->quaternion_wxyz.norm() > S(0.5)) {
       // The autopilot's attitude is as old as its timestamp: bring it to now with our own base
       // rate (a 20 ms old heading during a 120 deg/s yaw is 2.4 deg off).
-      // (To the estimate's instant: the IMU sample's when the latency is compensated.)
-      S age = hal::seconds<S>(sample_now - vehicle->timestamp_ns);
+      S age = hal::seconds<S>(in.now_ns - vehicle->timestamp_ns);
       age = age < S(0) ? S(0) : (age > S(0.2) ? S(0.2) : age);
       const Mat3<S> Rv = so3::from_quaternion_wxyz<S>(Vec4<S>(vehicle->quaternion_wxyz.normalized())) *
                          so3::exp<S>(Vec3<S>(base_.motion().twist.template head<3>() * age));
-      const Mat3<S> Rref = Rv * ds.tool.R;
+      const Mat3<S> Rref = Rv * data_.tool.R;
       if (!heading_aligned_ && !activated_once_) {
         estimator_.align_heading(Rref, S(1));
         heading_aligned_ = true;
@@ -191,7 +173,7 @@ template <typename S, int N> class Controller {
       }
     }
     predict(in.now_ns);
-    const Mat3<S> R0 = motion_.pose.R;
+    const Mat3<S> R0 = base_.motion().pose.R;
     const Mat3<S> R_home = mul<S>(R0, home_tool_);
 
     // Lifecycle.
@@ -219,9 +201,9 @@ template <typename S, int N> class Controller {
 
     if (state_ == hal::Lifecycle::active) {
       if constexpr (N < 3) follow_unreachable();
-      const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(motion_.twist.template head<3>())), R_home);
+      const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
       const PoseCommand<S> pc = pose_.compute(tool_, ref);
-      const RateOutput<S, N>& ro = rate_.compute(model_, data_, motion_, qd_, pc.rate, pc.rate_dot, tool_rate_);
+      const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_);
       if (!ro.torque.allFinite()) {
         enter_fault(FaultReason::non_finite_output, in.now_ns);
       } else {
@@ -265,32 +247,24 @@ template <typename S, int N> class Controller {
     return stamp >= lowest + lat ? stamp - lat : lowest;
   }
 
-  /// Whether the estimate goes with the joint states of the last IMU sample's instant (the latency
-  /// compensation is on, and a sample came). Never for the PID-only baseline: it has no model to
-  /// predict with, and the attitude's propagation alone made it worse (docs/tuning.md).
+  /// Whether the estimate is predicted from the last IMU sample's instant (the latency compensation
+  /// is on, and a sample came). Never for the PID-only baseline: it has no model to predict with,
+  /// and the attitude's propagation alone made it worse (docs/tuning.md).
   bool sampled() const { return compensate_ && sample_ns_ >= 0; }
 
-  /// The tool's attitude and rate now (tool_, tool_rate_) and the base motion (motion_). With the
-  /// latency compensated (a Smith predictor on the rate loop): the estimate of the IMU sample's
-  /// instant, plus what the commands given since then add by the law's own model (their
-  /// accelerations, JointHistory::commanded_since), the rate of that instant held for the rest;
-  /// the base's attitude from that tool attitude and the joints of now (eq 3: R_0 = R_t R_0t^T).
+  /// The tool's attitude and rate for the loops (tool_, tool_rate_). With the latency compensated
+  /// (a Smith predictor on the rate loop): the IMU sample's rate plus what the commands given
+  /// since its instant add by the law's own model (their accelerations,
+  /// CommandHistory::commanded_since); the attitude stays the sample's (its change over a few
+  /// milliseconds is below the estimate's noise).
   void predict(hal::TimeNs now) {
-    motion_ = base_.motion();
-    if (!sampled() || sample_ns_ >= now) {  // (a sample of this instant: nothing to predict)
-      tool_ = estimator_.orientation();
-      tool_rate_ = estimator_.rate();
-      return;
-    }
-    const hal::TimeNs horizon = config_.supervisor.imu_timeout_ns + config_.estimator.imu_latency_ns;
-    const hal::TimeNs from = now - sample_ns_ > horizon ? now - horizon : sample_ns_;
+    tool_ = estimator_.orientation();
+    tool_rate_ = estimator_.rate();
+    if (!sampled() || sample_ns_ >= now) return;  // (a sample of this instant: nothing to predict)
+    // (A sample older than the record, after a gap, gets the commands the record holds.)
     Vec3<S> d_rate, d_angle;
-    history_.commanded_since(from, now, d_rate, d_angle);
-    const S age = hal::nanoseconds<S>(now - from) * S(1e-9);
-    tool_rate_ = estimator_.rate() + d_rate;
-    tool_ = mul<S>(estimator_.orientation(), so3::exp<S>(Vec3<S>(estimator_.rate() * age + d_angle)));
-    motion_.pose.R = mul_by_transpose<S>(tool_, data_.tool.R);
-    motion_.twist_dot.template tail<3>() = mul_transpose<S>(motion_.pose.R, base_.acceleration_world());
+    history_.commanded_since(sample_ns_, now, d_rate, d_angle);
+    tool_rate_ += d_rate;
   }
 
   void activate(const Mat3<S>& R0) {
@@ -352,7 +326,7 @@ template <typename S, int N> class Controller {
     const S kp = config_.supervisor.hold_stiffness, kd = config_.supervisor.hold_damping * S(2) * std::sqrt(kp);
     // g(q): the rigid-body torque of a resting base and joints, on this tick's joint transforms.
     BaseMotion<S> still{};
-    still.pose.R = motion_.pose.R;
+    still.pose.R = base_.motion().pose.R;
     const VecN<S, N> z = VecN<S, N>::Zero();
     const VecN<S, N> g = rigid_body_torque<S, N>(model_, data_, still, z, z);
     VecN<S, N> t = g + m.cwiseProduct(kp * (q_hold_ - q_) - kd * qd_);
@@ -365,16 +339,11 @@ template <typename S, int N> class Controller {
   ControllerConfig<S, N> config_{};
   Model<S, N> model_{};
   Data<S, N> data_{};
-  // The latency compensation: the record of the last ticks, the last IMU sample's instant, the
-  // joint states of that instant and their kinematics; the base motion and the tool's attitude
-  // and rate now (predict()).
-  JointHistory<S, N> history_{};
+  // The latency compensation: the record of the last ticks' commands, the last IMU sample's
+  // instant; the tool's attitude and rate for the loops (predict()).
+  CommandHistory<S> history_;  // (not value-initialised: its reset() state needs no zeroed ring)
   hal::TimeNs sample_ns_ = -1;
   bool compensate_ = false;
-  bool sample_kinematics_ = false;  ///< data_sample_ holds the kinematics of q_sample_
-  VecN<S, N> q_sample_ = VecN<S, N>::Zero(), qd_sample_ = VecN<S, N>::Zero();
-  Data<S, N> data_sample_{};
-  BaseMotion<S> motion_{};
   Mat3<S> tool_ = Mat3<S>::Identity();
   Vec3<S> tool_rate_ = Vec3<S>::Zero();
   AttitudeEstimator<S> estimator_{};

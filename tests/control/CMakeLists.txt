@@ -1,6 +1,6 @@
 # Suites of firmware/control: rate law, pose law and setpoints, estimator, controller and
 # supervisor, allocation-freedom of the whole loop. Each runs for float and double.
-set(suites rate_law pose_setpoint estimator controller joint_history loop_allocation)
+set(suites rate_law pose_setpoint estimator controller command_history loop_allocation)
 # Cross builds (aarch64) have no URDF reader for the target: the model comes as the constants
 # the host's `gimbal model header` generates (GIMBAL_HOST_GIMBAL, as for the MCU images).
 if(GIMBAL_HOST)

@@ -349,17 +349,16 @@ TYPED_TEST(ControllerTest, ConfigurationErrorsNameTheField) {
   err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
   ASSERT_NE(err, nullptr);
   EXPECT_NE(std::string(err).find("estimator.imu_latency"), std::string::npos) << err;
-  // The latency compensation's record (63 ticks: 7.9 ms at 8 kHz) must reach the oldest sample used.
+  // The latency compensation's record (29 ticks to spare: 3.6 ms at 8 kHz) must reach a sample's age.
   cfg = ControllerConfig<S, 3>{};
   cfg.rate_hz = S(8000);
-  cfg.supervisor.imu_timeout_ns = 6'000'000;
-  cfg.estimator.imu_latency_ns = 2'000'000;
+  cfg.estimator.imu_latency_ns = 3'700'000;
   err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
   ASSERT_NE(err, nullptr);
-  EXPECT_NE(std::string(err).find("supervisor.imu_timeout"), std::string::npos) << err;
-  cfg.estimator.imu_latency_ns = 1'000'000;
+  EXPECT_NE(std::string(err).find("estimator.imu_latency"), std::string::npos) << err;
+  cfg.estimator.imu_latency_ns = 3'500'000;
   EXPECT_EQ(ctl.configure(cfg, test::gimbal_model().template cast<S>()), nullptr);
-  cfg.estimator.imu_latency_ns = 2'000'000;
+  cfg.estimator.imu_latency_ns = 3'700'000;
   cfg.estimator.latency_compensation = false;
   EXPECT_EQ(ctl.configure(cfg, test::gimbal_model().template cast<S>()), nullptr);
   // Unconfigured, it never drives.

@@ -277,7 +277,7 @@ TEST(Runner, LatencyCompensationHoldsTheCameraWithAThreeMillisecondImu) {
     o.use_float = use_float;
     const sil::RunResult on = sil::run_scenario(with("true"), o), off = sil::run_scenario(with("false"), o);
     EXPECT_EQ(on.final_state, "active") << on.scalar;
-    EXPECT_LT(on.error.max, 0.08) << on.scalar << ", deg";  // measured 0.036 (double), 0.035 (float)
+    EXPECT_LT(on.error.max, 0.1) << on.scalar << ", deg";  // measured 0.056 (double), 0.052 (float)
     EXPECT_GT(off.error.max, 0.3) << off.scalar << ", deg";  // measured 0.55, 0.56
     std::printf("%s: peak %.4f deg compensated, %.4f deg not\n", on.scalar.c_str(), on.error.max, off.error.max);
   }

@@ -1,7 +1,6 @@
-// JointHistory: the joint states of an instant between ticks (linear interpolation, held at the
-// ends of the span) and the rate and rotation the commands add since an instant (closed forms
-// for piecewise-constant accelerations).
-#include "control/joint_history.hpp"
+// CommandHistory: the ring of the last ticks' commands, and the rate and rotation they add since
+// an instant (fine quadrature and closed forms for piecewise-constant accelerations).
+#include "control/command_history.hpp"
 
 #include "control_support.hpp"
 
@@ -11,45 +10,40 @@ using namespace gimbal;
 using namespace gimbal::control;
 using gimbal::test::kMs;
 
-template <typename S> class JointHistoryTest : public ::testing::Test {};
+template <typename S> class CommandHistoryTest : public ::testing::Test {};
 using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(JointHistoryTest, Scalars, gimbal::test::ScalarNames);
+TYPED_TEST_SUITE(CommandHistoryTest, Scalars, gimbal::test::ScalarNames);
 
 template <typename S> constexpr double tol() { return std::is_same_v<S, float> ? 2e-6 : 1e-13; }
 
-TYPED_TEST(JointHistoryTest, InterpolatesBetweenTicksAndHoldsAtTheEnds) {
+TYPED_TEST(CommandHistoryTest, KeepsTheLastTicks) {
   using S = TypeParam;
-  JointHistory<S, 2, 8> h;
-  // q = (t, -2t) [s], qd = (1, -2) over 12 ticks: the ring keeps the last 8 (t = 4 .. 11 ms).
-  for (int k = 0; k < 12; ++k) h.push(k * kMs, VecN<S, 2>(S(k * 1e-3), S(-2e-3 * k)), VecN<S, 2>(S(k), S(-k)));
+  CommandHistory<S, 8> h;
+  for (int k = 0; k < 12; ++k) {
+    h.push(k * kMs);
+    h.set_newest_accel(Vec3<S>(S(k), S(0), S(0)));
+  }
   EXPECT_EQ(h.size(), 8);
   EXPECT_EQ(h.oldest(), 4 * kMs);
   EXPECT_EQ(h.newest(), 11 * kMs);
-  VecN<S, 2> q, qd;
-  EXPECT_TRUE(h.at(7 * kMs + kMs / 4, q, qd));
-  EXPECT_NEAR(double(q(0)), 7.25e-3, tol<S>());
-  EXPECT_NEAR(double(q(1)), -14.5e-3, tol<S>());
-  EXPECT_NEAR(double(qd(0)), 7.25, 10 * tol<S>());
-  EXPECT_NEAR(double(qd(1)), -7.25, 10 * tol<S>());
-  EXPECT_TRUE(h.at(20 * kMs, q, qd));  // after the newest: the newest
-  EXPECT_EQ(double(q(0)), double(S(11e-3)));
-  EXPECT_FALSE(h.at(2 * kMs, q, qd));  // before the oldest: the oldest, and false
-  EXPECT_EQ(double(q(0)), double(S(4e-3)));
-  // A repeated instant replaces the newest entry.
-  h.push(11 * kMs, VecN<S, 2>(S(1), S(1)), VecN<S, 2>(S(0), S(0)));
+  // From before the record: only the ticks 4..11 count (ticks 4..10 for 1 ms each, 11 until now).
+  Vec3<S> dr, da;
+  h.commanded_since(0, 12 * kMs, dr, da);
+  EXPECT_NEAR(double(dr.x()), (4 + 5 + 6 + 7 + 8 + 9 + 10 + 11) * 1e-3, 10 * tol<S>());
+  // A repeated instant replaces the newest entry (its acceleration starts again at zero).
+  h.push(11 * kMs);
   EXPECT_EQ(h.size(), 8);
-  EXPECT_TRUE(h.at(11 * kMs, q, qd));
-  EXPECT_EQ(double(q(0)), 1.0);
+  h.commanded_since(11 * kMs, 12 * kMs, dr, da);
+  EXPECT_EQ(dr.norm(), S(0));
 }
 
-TYPED_TEST(JointHistoryTest, CommandedRateAndRotationSinceAnInstant) {
+TYPED_TEST(CommandHistoryTest, CommandedRateAndRotationSinceAnInstant) {
   using S = TypeParam;
-  JointHistory<S, 3, 16> h;
-  const VecN<S, 3> z = VecN<S, 3>::Zero();
+  CommandHistory<S, 16> h;
   // Ticks at 0..5 ms with accelerations a_k = (k, 0, -1) rad/s^2, each acting until the next tick;
   // the newest (5 ms) acts until now = 5.6 ms.
   for (int k = 0; k <= 5; ++k) {
-    h.push(k * kMs, z, z);
+    h.push(k * kMs);
     h.set_newest_accel(Vec3<S>(S(k), S(0), S(-1)));
   }
   const std::int64_t now = 5 * kMs + 600'000, from = 2 * kMs + 250'000;
