@@ -272,7 +272,12 @@ TEST(Runner, LatencyCompensationHoldsTheCameraWithAThreeMillisecondImu) {
     t.replace(t.find("COMP"), 4, comp);
     return sil::parse_scenario(t, "latency.toml");
   };
-  for (const bool use_float : {false, true}) {
+#ifdef GIMBAL_SANITIZED_BUILD
+  const std::vector<bool> scalars{false};  // this build runs the double loop only
+#else
+  const std::vector<bool> scalars{false, true};
+#endif
+  for (const bool use_float : scalars) {
     sil::RunOptions o;
     o.use_float = use_float;
     const sil::RunResult on = sil::run_scenario(with("true"), o), off = sil::run_scenario(with("false"), o);
