@@ -4,6 +4,7 @@
 #   run_m4f.sh build SOURCE_DIR HOST_GIMBAL      configure + build build/m4f (images checked at link)
 #   run_m4f.sh loop SOURCE_DIR                   run the loop-only image, check its report
 #   run_m4f.sh stack SOURCE_DIR                  worst-case stack of the tick and of the image
+#   run_m4f.sh size SOURCE_DIR                   the loop image's flash and RAM against issue 5's budgets
 #   run_m4f.sh plant SOURCE_DIR HOST_HOVER       run the plant image, compare its summary with
 #                                                the host build of the same run (gimbal_hover_host)
 set -euo pipefail
@@ -37,6 +38,17 @@ case "$mode" in
     have=$((have))
     echo "stack reserved for the loop image: $have bytes, worst case $need bytes"
     [ "$need" -le "$have" ] || { echo "run_m4f: the worst-case stack exceeds the reservation"; exit 1; }
+    ;;
+  size)
+    # Flash: text (vectors, code, rodata, exidx) + data's load image; RAM: data + bss (the
+    # stack's reservation included). Budgets: 64 KiB and 16 KiB (docs/performance.md, issue 5).
+    elf="$bin/firmware/targets/cortex_m/gimbal_loop_m4f.elf"
+    [ -f "$elf" ] || { echo "run_m4f: $elf missing: the m4f_build test builds it"; exit 1; }
+    read -r text data bss _ < <(arm-none-eabi-size "$elf" | tail -1)
+    flash=$((text + data)) ram=$((data + bss))
+    echo "loop image: flash $flash B of 65536, RAM $ram B of 16384 (text $text, data $data, bss $bss)"
+    [ "$flash" -le 65536 ] || { echo "run_m4f: the loop image's flash exceeds 64 KiB"; exit 1; }
+    [ "$ram" -le 16384 ] || { echo "run_m4f: the loop image's RAM exceeds 16 KiB"; exit 1; }
     ;;
   plant)
     # Without -icount: QEMU runs the same instructions about twice as fast, and the instruction
