@@ -16,34 +16,26 @@ template <typename S, int Capacity = kCommandHistoryTicks> class CommandHistory 
 
  public:
   void reset() { size_ = 0; }
-  /// A new tick at t, with no acceleration yet (set_newest_accel gives it).
-  void push(hal::TimeNs t) {
-    if (size_ > 0 && t <= at_(head_).t) {  // a repeated or stepped-back clock: replace the newest
-      at_(head_) = Entry{t, Vec3<S>::Zero()};
-      return;
+  /// The tick at t and the tool angular acceleration its command asks for (in {t}) [rad/s^2]: it
+  /// acts from that tick to the next.
+  void push(hal::TimeNs t, const Vec3<S>& accel) {
+    if (size_ == 0 || t > at_(head_).t) {  // else a repeated or stepped-back clock: replace the newest
+      head_ = (head_ + 1) % Capacity;
+      if (size_ < Capacity) ++size_;
     }
-    head_ = (head_ + 1) % Capacity;
-    at_(head_) = Entry{t, Vec3<S>::Zero()};
-    if (size_ < Capacity) ++size_;
-  }
-  /// The tool angular acceleration the newest tick's command asks for (in {t}) [rad/s^2]: it acts
-  /// from that tick to the next.
-  void set_newest_accel(const Vec3<S>& a) {
-    if (size_ > 0) at_(head_).accel = a;
+    at_(head_) = Entry{t, accel};
   }
   int size() const { return size_; }
   /// The oldest and newest instants held (only with size() > 0).
   hal::TimeNs oldest() const { return at_((head_ + Capacity - (size_ - 1)) % Capacity).t; }
   hal::TimeNs newest() const { return at_(head_).t; }
 
-  /// What the commands from instant t until now add to the tool's rate (d_rate, the sum of each
-  /// tick's acceleration over its share of [t, now]) and to its rotation (d_angle, the integral
-  /// of that rate change over [t, now]), in {t}. The newest tick acts until now; before the
+  /// What the commands from instant t until now add to the tool's rate: the sum of each tick's
+  /// acceleration over its share of [t, now], in {t}. The newest tick acts until now; before the
   /// oldest entry nothing is known (zero).
-  void commanded_since(hal::TimeNs t, hal::TimeNs now, Vec3<S>& d_rate, Vec3<S>& d_angle) const {
-    d_rate.setZero();
-    d_angle.setZero();
-    if (!(now > t)) return;
+  Vec3<S> commanded_since(hal::TimeNs t, hal::TimeNs now) const {
+    Vec3<S> d_rate = Vec3<S>::Zero();
+    if (!(now > t)) return d_rate;
     // In offsets before now (32 bits: a span of at most 2.1 s, far beyond the record's).
     const std::int32_t span = now - t < 2'000'000'000 ? std::int32_t(now - t) : 2'000'000'000;
     std::int32_t end = 0;  // entry k acts over [start, end) before now
@@ -52,12 +44,11 @@ template <typename S, int Capacity = kCommandHistoryTicks> class CommandHistory 
       const hal::TimeNs age = now - e.t;
       const std::int32_t start = age < span ? std::int32_t(age) : span;
       if (start > end) {
-        const S len = S(start - end) * S(1e-9), rest = S(end) * S(1e-9);
-        d_rate += len * e.accel;
-        d_angle += (len * (S(0.5) * len + rest)) * e.accel;
+        d_rate += (S(start - end) * S(1e-9)) * e.accel;
         end = start;
       }
     }
+    return d_rate;
   }
 
  private:

@@ -76,11 +76,11 @@ template <typename S> struct EstimatorConfig {
   /// instant (the plant simulator), the sensor's filter delay plus the transport when it stamps
   /// the reception (a CAN IMU: the frame's receive time).
   std::int64_t imu_latency_ns = 0;
-  /// Bring the tool estimate from the IMU sample's instant to the tick's: the sample's rate plus
-  /// what the commands given since add by the computed-torque law's model, and the attitude by
-  /// that rate over the sample's age (a Smith predictor). The motors' own effect on the camera
-  /// then enters the loops without the IMU's latency (docs/tuning.md, "IMU latency"); false (and
-  /// always for the PID-only baseline): the estimate as of the sample drives the loops.
+  /// Bring the tool's rate from the IMU sample's instant to the tick's: the sample's rate plus
+  /// what the commands given since add by the computed-torque law's model (a Smith predictor). The
+  /// motors' own effect on the camera then enters the rate loop without the IMU's latency
+  /// (docs/tuning.md, "IMU latency"); false (and always for the PID-only baseline): the estimate
+  /// as of the sample drives the loops.
   bool latency_compensation = true;
   /// aid(): the IMU's world-frame specific force is kept in bins this long (128 of them: the
   /// autopilot's latency plus averaging window must stay below 128 x this) [ns]

@@ -3,8 +3,8 @@
 // allocation-free, and no input can make it command a NaN torque.
 #pragma once
 
-#include "estimator.hpp"
 #include "command_history.hpp"
+#include "estimator.hpp"
 #include "pose_law.hpp"
 #include "rate_law.hpp"
 #include "setpoint.hpp"
@@ -114,7 +114,6 @@ template <typename S, int N> class Controller {
         qd_(i) = j.velocity;
       }
     }
-    history_.push(in.now_ns);
     const bool active = state_ == hal::Lifecycle::active;
     const FaultReason cause = supervisor_.check(in.now_ns, in.imu, in.imu_new, in.joints, out_.pointing_error, active);
 
@@ -199,17 +198,18 @@ template <typename S, int N> class Controller {
         break;
     }
 
+    Vec3<S> commanded = Vec3<S>::Zero();  // the tool acceleration this tick's torque asks for
     if (state_ == hal::Lifecycle::active) {
       if constexpr (N < 3) follow_unreachable();
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
-      const PoseCommand<S> pc = pose_.compute(tool_, ref);
+      const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
       const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_);
       if (!ro.torque.allFinite()) {
         enter_fault(FaultReason::non_finite_output, in.now_ns);
       } else {
         out_.torque = ro.torque;
         out_.drives_enabled = true;
-        history_.set_newest_accel(ro.tool_accel);
+        commanded = ro.tool_accel;
       }
       out_.desired = ref.R;
       out_.rate_command = pc.rate;
@@ -225,8 +225,9 @@ template <typename S, int N> class Controller {
     out_.state = state_;
     out_.reason = reason_;
     out_.mode = setpoint_.mode();
-    out_.tool_estimate = tool_;
+    out_.tool_estimate = estimator_.orientation();
     out_.rate_estimate = tool_rate_;
+    if (compensate_) history_.push(in.now_ns, commanded);
     return out_;
   }
 
@@ -247,28 +248,20 @@ template <typename S, int N> class Controller {
     return stamp >= lowest + lat ? stamp - lat : lowest;
   }
 
-  /// Whether the estimate is predicted from the last IMU sample's instant (the latency compensation
-  /// is on, and a sample came). Never for the PID-only baseline: it has no model to predict with,
-  /// and the attitude's propagation alone made it worse (docs/tuning.md).
-  bool sampled() const { return compensate_ && sample_ns_ >= 0; }
-
-  /// The tool's attitude and rate for the loops (tool_, tool_rate_). With the latency compensated
-  /// (a Smith predictor on the rate loop): the IMU sample's rate plus what the commands given
-  /// since its instant add by the law's own model (their accelerations,
-  /// CommandHistory::commanded_since); the attitude stays the sample's (its change over a few
+  /// The tool's rate for the rate loop (tool_rate_). With the latency compensated (a Smith
+  /// predictor; never for the PID-only baseline, which has no model to predict with): the IMU
+  /// sample's rate plus what the commands given since its instant add by the law's own model
+  /// (CommandHistory::commanded_since). The attitude stays the sample's (its change over a few
   /// milliseconds is below the estimate's noise).
   void predict(hal::TimeNs now) {
-    tool_ = estimator_.orientation();
     tool_rate_ = estimator_.rate();
-    if (!sampled() || sample_ns_ >= now) return;  // (a sample of this instant: nothing to predict)
-    // (A sample older than the record, after a gap, gets the commands the record holds.)
-    Vec3<S> d_rate, d_angle;
-    history_.commanded_since(sample_ns_, now, d_rate, d_angle);
-    tool_rate_ += d_rate;
+    // sample_ns_ is set only when compensating; a sample of this instant has nothing to predict,
+    // one older than the record (after a gap) gets the commands the record holds.
+    if (sample_ns_ >= 0 && sample_ns_ < now) tool_rate_ += history_.commanded_since(sample_ns_, now);
   }
 
   void activate(const Mat3<S>& R0) {
-    setpoint_.reset(tool_, R0);
+    setpoint_.reset(estimator_.orientation(), R0);
     if (!activated_once_ && config_.recenter_on_start) {
       Command<S> c;
       c.mode = Mode::recenter;
@@ -289,7 +282,7 @@ template <typename S, int N> class Controller {
   /// with it. A 2-axis gimbal so holds roll and tilt and lets its heading go with the vehicle,
   /// instead of winding up an error it cannot correct (and faulting on it as a runaway).
   void follow_unreachable() {
-    const Mat3<S>& Rt = tool_;
+    const Mat3<S>& Rt = estimator_.orientation();
     const Mat3<S>& Rr = setpoint_.reference().R;
     const Vec3<S> e = so3::log<S>(Mat3<S>(Rt.transpose() * Rr));  // eq 97's error, in {t}
     const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
@@ -340,11 +333,10 @@ template <typename S, int N> class Controller {
   Model<S, N> model_{};
   Data<S, N> data_{};
   // The latency compensation: the record of the last ticks' commands, the last IMU sample's
-  // instant; the tool's attitude and rate for the loops (predict()).
+  // instant; the tool's rate for the rate loop (predict()).
   CommandHistory<S> history_;  // (not value-initialised: its reset() state needs no zeroed ring)
   hal::TimeNs sample_ns_ = -1;
   bool compensate_ = false;
-  Mat3<S> tool_ = Mat3<S>::Identity();
   Vec3<S> tool_rate_ = Vec3<S>::Zero();
   AttitudeEstimator<S> estimator_{};
   BaseEstimator<S, N> base_{};

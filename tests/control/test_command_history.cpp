@@ -1,5 +1,5 @@
-// CommandHistory: the ring of the last ticks' commands, and the rate and rotation they add since
-// an instant (fine quadrature and closed forms for piecewise-constant accelerations).
+// CommandHistory: the ring of the last ticks' commands, and the rate they add since an instant
+// (fine quadrature and closed forms for piecewise-constant accelerations).
 #include "control/command_history.hpp"
 
 #include "control_support.hpp"
@@ -19,39 +19,30 @@ template <typename S> constexpr double tol() { return std::is_same_v<S, float> ?
 TYPED_TEST(CommandHistoryTest, KeepsTheLastTicks) {
   using S = TypeParam;
   CommandHistory<S, 8> h;
-  for (int k = 0; k < 12; ++k) {
-    h.push(k * kMs);
-    h.set_newest_accel(Vec3<S>(S(k), S(0), S(0)));
-  }
+  for (int k = 0; k < 12; ++k) h.push(k * kMs, Vec3<S>(S(k), S(0), S(0)));
   EXPECT_EQ(h.size(), 8);
   EXPECT_EQ(h.oldest(), 4 * kMs);
   EXPECT_EQ(h.newest(), 11 * kMs);
   // From before the record: only the ticks 4..11 count (ticks 4..10 for 1 ms each, 11 until now).
-  Vec3<S> dr, da;
-  h.commanded_since(0, 12 * kMs, dr, da);
+  Vec3<S> dr = h.commanded_since(0, 12 * kMs);
   EXPECT_NEAR(double(dr.x()), (4 + 5 + 6 + 7 + 8 + 9 + 10 + 11) * 1e-3, 10 * tol<S>());
-  // A repeated instant replaces the newest entry (its acceleration starts again at zero).
-  h.push(11 * kMs);
+  // A repeated instant replaces the newest entry (here with a zero acceleration).
+  h.push(11 * kMs, Vec3<S>::Zero());
   EXPECT_EQ(h.size(), 8);
-  h.commanded_since(11 * kMs, 12 * kMs, dr, da);
+  dr = h.commanded_since(11 * kMs, 12 * kMs);
   EXPECT_EQ(dr.norm(), S(0));
 }
 
-TYPED_TEST(CommandHistoryTest, CommandedRateAndRotationSinceAnInstant) {
+TYPED_TEST(CommandHistoryTest, CommandedRateSinceAnInstant) {
   using S = TypeParam;
   CommandHistory<S, 16> h;
   // Ticks at 0..5 ms with accelerations a_k = (k, 0, -1) rad/s^2, each acting until the next tick;
   // the newest (5 ms) acts until now = 5.6 ms.
-  for (int k = 0; k <= 5; ++k) {
-    h.push(k * kMs);
-    h.set_newest_accel(Vec3<S>(S(k), S(0), S(-1)));
-  }
+  for (int k = 0; k <= 5; ++k) h.push(k * kMs, Vec3<S>(S(k), S(0), S(-1)));
   const std::int64_t now = 5 * kMs + 600'000, from = 2 * kMs + 250'000;
-  Vec3<S> dr, da;
-  h.commanded_since(from, now, dr, da);
-  // The same integrals by fine quadrature of the piecewise-constant acceleration: rate change
-  // w(t) = int_from^t a, rotation = int_from^now w(t) dt.
-  double w = 0, angle = 0, wz = 0, anglez = 0;
+  Vec3<S> dr = h.commanded_since(from, now);
+  // The same integral by fine quadrature of the piecewise-constant acceleration: w = int_from^now a.
+  double w = 0, wz = 0;
   const int n = 3'350'000;  // 1 ns steps over [from, now]
   for (int i = 0; i < n; ++i) {
     const double t = double(from + i) + 0.5;
@@ -59,21 +50,15 @@ TYPED_TEST(CommandHistoryTest, CommandedRateAndRotationSinceAnInstant) {
     const double a = double(k > 5 ? 5 : k);
     w += a * 1e-9;
     wz += -1e-9;
-    angle += w * 1e-9;
-    anglez += wz * 1e-9;
   }
   EXPECT_NEAR(double(dr.x()), w, 1e-6);
   EXPECT_NEAR(double(dr.y()), 0.0, 1e-12);
   EXPECT_NEAR(double(dr.z()), wz, 1e-6);
-  EXPECT_NEAR(double(da.x()), angle, 1e-9);
-  EXPECT_NEAR(double(da.z()), anglez, 1e-9);
-  // Closed form for z (constant -1 over T = 3.35 ms): -T and -T^2 / 2.
+  // Closed form for z (constant -1 over T = 3.35 ms): -T.
   EXPECT_NEAR(double(dr.z()), -3.35e-3, 10 * tol<S>());
-  EXPECT_NEAR(double(da.z()), -0.5 * 3.35e-3 * 3.35e-3, 10 * tol<S>());
   // Nothing since now, and an instant before the record: only what the record holds.
-  h.commanded_since(now, now, dr, da);
-  EXPECT_EQ(dr.norm(), S(0));
-  h.commanded_since(-kMs, now, dr, da);
+  EXPECT_EQ(h.commanded_since(now, now).norm(), S(0));
+  dr = h.commanded_since(-kMs, now);
   EXPECT_NEAR(double(dr.x()), (0 + 1 + 2 + 3 + 4 + 5 * 0.6) * 1e-3, 10 * tol<S>());
 }
 
