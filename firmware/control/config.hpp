@@ -139,8 +139,9 @@ template <typename S, int N> struct ControllerConfig {
 };
 
 /// Returns nullptr when the configuration is usable, else the name of the first bad field
-/// and why ("tuning.rate_natural_frequency_hz: must be below rate_hz / 10").
-template <typename S, int N> inline const char* validate(const ControllerConfig<S, N>& c) {
+/// and why ("tuning.rate_natural_frequency_hz: must be below rate_hz / 10"). (Cold, as
+/// Controller::configure.)
+template <typename S, int N> [[gnu::cold]] inline const char* validate(const ControllerConfig<S, N>& c) {
   auto bad = [](S x) { return !(x == x) || x > S(1e30) || x < S(-1e30); };
   if (bad(c.rate_hz) || c.rate_hz <= S(0)) return "rate_hz: must be positive";
   const Tuning<S>& t = c.tuning;

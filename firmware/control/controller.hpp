@@ -44,10 +44,14 @@ template <typename S, int N> struct Outputs {
 
 template <typename S, int N> class Controller {
  public:
+  /// Unconfigured: every tick returns inactive with no torque until configure() succeeds. Cold
+  /// (optimised for size; it runs once): the members' initialisers are most of a large object,
+  /// and unrolled for speed they were 5 KB of a Cortex-M4F image's 64 KiB.
+  [[gnu::cold]] Controller() {}
   /// Validates and takes the configuration and the controller's model (copied, finalized by
   /// the caller). Returns nullptr, or the first bad field and why; the controller then stays
   /// inactive.
-  const char* configure(const ControllerConfig<S, N>& config, const Model<S, N>& model) {
+  [[gnu::cold]] const char* configure(const ControllerConfig<S, N>& config, const Model<S, N>& model) {
     configured_ = false;
     if (const char* err = validate<S, N>(config)) return err;
     config_ = config;

@@ -26,11 +26,32 @@ template <typename S> inline Mat3<S> rotation_between(const Vec3<S>& a, const Ve
   return Mat3<S>::Identity() + C + C * C / (S(1) + d);
 }
 
-/// Re-orthonormalises a rotation that drifted by round-off (Gram-Schmidt on the columns).
+/// Below this |z - 1| the reciprocal square root of a squared norm z is one Newton step from 1,
+/// (3 - z) / 2, within 3/8 (z - 1)^2: 3.8e-17 in double, 3.8e-9 in float, under half an ulp.
+template <typename S> struct NearUnit;
+template <> struct NearUnit<float> {
+  static constexpr float value = 1e-4f;
+};
+template <> struct NearUnit<double> {
+  static constexpr double value = 1e-8;
+};
+
+/// The factor that normalises a vector of squared norm z: near 1 (a vector that round-off moved
+/// off the unit sphere) by one Newton step from 1, with no square root or division; else
+/// 1 / sqrt(z) exactly, and 1 for z = 0 (a zero vector stays as it is, as Eigen's normalized()).
+template <typename S> inline S unit_scale(S z) {
+  const S d = z - S(1);
+  if (std::abs(d) < NearUnit<S>::value) return S(1) - S(0.5) * d;
+  return z > S(0) ? S(1) / std::sqrt(z) : S(1);
+}
+
+/// Re-orthonormalises a rotation that drifted by round-off (Gram-Schmidt on the columns). Each
+/// tick's product of rotations drifts by an ulp or so: the normalisations then take the Newton
+/// step of unit_scale, and a far-off matrix gets the exact one.
 template <typename S> inline void orthonormalize(Mat3<S>& R) {
-  Vec3<S> x = R.col(0).normalized();
+  const Vec3<S> x = R.col(0) * unit_scale<S>(R.col(0).squaredNorm());
   Vec3<S> y = R.col(1) - x * x.dot(R.col(1));
-  y.normalize();
+  y *= unit_scale<S>(y.squaredNorm());
   R.col(0) = x;
   R.col(1) = y;
   R.col(2) = x.cross(y);

@@ -82,7 +82,7 @@ template <typename S, int N> class RateController {
     max_integral_ = c.max_integral_accel;
     feedforward_ = c.angular_accel_feedforward;
     friction_ = c.friction_feedforward;
-    friction_velocity_ = c.friction_velocity;
+    inv_friction_velocity_ = S(1) / c.friction_velocity;
     dt_ = S(1) / c.rate_hz;
     // The baseline's constant axis inertias: diag M at the zero pose (what a tuner identifies).
     axis_inertia_ = mass_matrix<S, N>(model, data, VecN<S, N>::Zero()).diagonal();
@@ -138,7 +138,7 @@ template <typename S, int N> class RateController {
         // then gets no chatter, and the Coulomb step is smoothed over friction_velocity.
         const VecN<S, N> qd_ref = Jinv * (w_c - w0_t);
         for (int i = 0; i < N; ++i)
-          out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * smooth_sign<S>(qd_ref(i) / friction_velocity_);
+          out_.unlimited(i) += model.viscous(i) * qd_ref(i) + model.coulomb(i) * smooth_sign<S>(qd_ref(i) * inv_friction_velocity_);
       }
       out_.saturated = limit();
       out_.tool_accel = saturation_scale() * nu;
@@ -199,7 +199,7 @@ template <typename S, int N> class RateController {
   VecN<S, N> limit_ = VecN<S, N>::Zero(), axis_inertia_ = VecN<S, N>::Ones();
   S lambda_ = S(0), w0_ = S(0), null_damping_ = S(0), max_integral_ = S(0), dt_ = S(0.001);
   bool feedforward_ = true, friction_ = true;
-  S friction_velocity_ = S(0.01);
+  S inv_friction_velocity_ = S(100);  ///< 1 / friction_velocity [s/rad]
   Vec3<S> integral_ = Vec3<S>::Zero();
   VecN<S, N> joint_integral_ = VecN<S, N>::Zero();
   RateOutput<S, N> out_{};

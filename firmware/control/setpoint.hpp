@@ -71,6 +71,7 @@ template <typename S> class SetpointGenerator {
   void configure(const SetpointConfig<S>& c, S rate_hz) {
     config_ = c;
     dt_ = S(1) / rate_hz;
+    rate_hz_ = rate_hz;
   }
 
   /// Start from the current tool orientation at rest (on activation).
@@ -203,24 +204,27 @@ template <typename S> class SetpointGenerator {
     speed = std::min(speed, config_.max_rate);
     speed = std::min(speed, n * S(20));     // linear near zero: no chatter
     if (tau > S(0)) speed = std::min(speed, n / tau);
-    speed = std::min(speed, n / dt_);       // never step past the goal
+    speed = std::min(speed, n * rate_hz_);  // never step past the goal
     Vec3<S> want = goal_rate;
     if (n > S(0)) want += e * (speed / n);
-    const S wn = want.norm();
-    if (wn > config_.max_rate) want *= config_.max_rate / wn;
+    // (without a goal rate, |want| is speed, at most max_rate already)
+    if (goal_rate.x() != S(0) || goal_rate.y() != S(0) || goal_rate.z() != S(0)) {
+      const S wn = want.norm();
+      if (wn > config_.max_rate) want *= config_.max_rate / wn;
+    }
     Vec3<S> dw = want - ref_.rate;
     const S dmax = config_.max_acceleration * dt_;
-    const S dn = dw.norm();
-    if (dn > dmax) dw *= dmax / dn;
+    const S dn2 = dw.squaredNorm();
+    if (dn2 > dmax * dmax) dw *= dmax / std::sqrt(dn2);
     ref_.rate += dw;
     flush_tiny<S, 3>(ref_.rate);  // it decays to zero in lock
-    ref_.rate_dot = dw / dt_;
+    ref_.rate_dot = dw * rate_hz_;
     ref_.R = mul<S>(so3::exp<S>(Vec3<S>(ref_.rate * dt_)), ref_.R);
     orthonormalize<S>(ref_.R);
   }
 
   SetpointConfig<S> config_{};
-  S dt_ = S(0.001);
+  S dt_ = S(0.001), rate_hz_ = S(1000);
   Command<S> command_{}, pending_{};
   bool has_pending_ = false;
   Mode mode_ = Mode::lock;

@@ -32,6 +32,16 @@ template <> struct LieThresholds<float> {
   static constexpr float tiny = 1e-3f;      // [rad]
 };
 
+/// so3::log near the identity: below this sin^2 of the angle, asin(s)/s to s^6 (the rest,
+/// 0.031 sin^8, is below 3e-18 in double and 3e-10 in float: under an ulp).
+template <typename S> struct LogSeries;
+template <> struct LogSeries<double> {
+  static constexpr double short_below = 1e-4;
+};
+template <> struct LogSeries<float> {
+  static constexpr float short_below = 1e-2f;
+};
+
 namespace detail {
 // Horner evaluation of sum_k c[k] x^k for x = t^2.
 template <typename S, std::size_t K> inline S poly(const S (&c)[K], S x) {
@@ -181,6 +191,11 @@ template <typename S> inline Vec3<S> log(const Mat3<S>& R) {
   if (tr > S(2.99)) {
     const Vec3<S> v(S(0.5) * (R(2, 1) - R(1, 2)), S(0.5) * (R(0, 2) - R(2, 0)), S(0.5) * (R(1, 0) - R(0, 1)));
     const S x = v.x() * v.x() + v.y() * v.y() + v.z() * v.z();  // sin^2 t
+    if (x < LogSeries<S>::short_below) {
+      // The same series to s^6: the rest is below 0.031 x^4, under an ulp here (a tracking
+      // error of a tick is far below 0.01 rad).
+      return (S(1) + x * (S(1) / S(6) + x * (S(3) / S(40) + x * (S(5) / S(112))))) * v;
+    }
     if (x < S(0.01)) {
       // asin(s)/s = sum_k (2k)! / (4^k (k!)^2 (2k + 1)) s^(2k)
       const S k = S(1) + x * (S(1) / S(6) + x * (S(3) / S(40) + x * (S(5) / S(112) + x * (S(35) / S(1152) +

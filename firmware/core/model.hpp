@@ -82,8 +82,9 @@ template <typename S, int N> struct Model {
   Mat3<S> base_rotational_inertia = Mat3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   /// @}
 
-  /// Computes the derived constants; call after setting or changing any parameter.
-  void finalize() {
+  /// Computes the derived constants; call after setting or changing any parameter. (Cold: it
+  /// runs at start-up, optimised for size.)
+  [[gnu::cold]] void finalize() {
     for (int i = 0; i < N; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const Vec3<S> xi = screw.col(i).template head<3>().normalized();

@@ -13,6 +13,7 @@
 #pragma once
 
 #include "core/model.hpp"
+#include "core/sincos.hpp"
 #include "random.hpp"
 
 #include <array>
@@ -190,9 +191,7 @@ struct ToneSum {
         }
       }
       for (std::size_t k = 0; k < n; ++k) {
-        const double th = omega[k] * t + phase[k];
-        sn_[k] = std::sin(th);
-        cs_[k] = std::cos(th);
+        sincos<double>(omega[k] * t + phase[k], sn_[k], cs_[k]);
       }
       turned_ = 0;
     }
@@ -232,9 +231,11 @@ struct Rotation {
 };
 
 inline Rotation euler_zyx(const Signal& phi, const Signal& theta, const Signal& psi) {
-  const double cx = std::cos(phi.x), sx = std::sin(phi.x);
-  const double cy = std::cos(theta.x), sy = std::sin(theta.x);
-  const double cz = std::cos(psi.x), sz = std::sin(psi.x);
+  // (gimbal::sincos: about 1 ulp of the C library's in a third of its time; these were 8 % of the SIL)
+  double cx, sx, cy, sy, cz, sz;
+  sincos<double>(phi.x, sx, cx);
+  sincos<double>(theta.x, sy, cy);
+  sincos<double>(psi.x, sz, cz);
   Mat3<double> Rx, Ry, Rz;
   Rx << 1, 0, 0, 0, cx, -sx, 0, sx, cx;
   Ry << cy, 0, sy, 0, 1, 0, -sy, 0, cy;
@@ -316,7 +317,8 @@ template <typename S> class BaseMotionGenerator {
         case ManeuverKind::pitch_swing: {
           const double w = motion_detail::kTwoPi * double(m.frequency_hz);
           const double th = w * (t - double(m.start_s));
-          const double sn = std::sin(th), cs = std::cos(th);
+          double sn, cs;
+          sincos<double>(th, sn, cs);
           const Signal s{A * e.e * sn, A * (e.ed * sn + e.e * w * cs),
                          A * (e.edd * sn + 2 * e.ed * w * cs - e.e * w * w * sn)};
           ang[m.kind == ManeuverKind::roll_swing ? 0 : 1] += s;

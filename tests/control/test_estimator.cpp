@@ -463,6 +463,36 @@ TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {
   EXPECT_LT(tilt_error<S>(est.orientation(), I), 1e-5);
 }
 
+// The re-orthonormalisation every filter step ends with: from round-off (the Newton step of
+// unit_scale) and from far off (the exact normalisation) it gives the long-double Gram-Schmidt of
+// the same matrix, a rotation to round-off; a zero matrix stays finite.
+TYPED_TEST(EstimatorTest, OrthonormalizeIsGramSchmidtOnBothBranches) {
+  using S = TypeParam;
+  using L = long double;
+  Rng rng(77);
+  const double tol = pick<S>(4e-7, 1e-15);
+  for (double off : {pick<S>(1e-7, 1e-10), pick<S>(3e-5, 3e-9), 1e-3, 0.2}) {  // the first two: the Newton step
+    for (int n = 0; n < 50; ++n) {
+      Mat3<double> Rd = rng.rotation();
+      for (int k = 0; k < 9; ++k) Rd(k / 3, k % 3) += off * rng.uniform(-1, 1);
+      Mat3<S> R = Rd.cast<S>();
+      const Eigen::Matrix<L, 3, 3> A = R.template cast<L>();
+      Eigen::Matrix<L, 3, 1> x = A.col(0) / A.col(0).norm();
+      Eigen::Matrix<L, 3, 1> y = A.col(1) - x * x.dot(A.col(1));
+      y /= y.norm();
+      orthonormalize<S>(R);
+      const Eigen::Matrix<L, 3, 3> G = R.template cast<L>();
+      EXPECT_LT(double((G.col(0) - x).norm()), tol) << "off " << off;
+      EXPECT_LT(double((G.col(1) - y).norm()), tol) << "off " << off;
+      EXPECT_LT(double((G.col(2) - x.cross(y)).norm()), 2 * tol) << "off " << off;
+      EXPECT_LT(double((G.transpose() * G - Eigen::Matrix<L, 3, 3>::Identity()).norm()), 4 * tol) << "off " << off;
+    }
+  }
+  Mat3<S> Z = Mat3<S>::Zero();
+  orthonormalize<S>(Z);
+  EXPECT_TRUE(Z.allFinite());
+}
+
 TYPED_TEST(EstimatorTest, RejectsNonFiniteAndStaleSamples) {
   using S = TypeParam;
   AttitudeEstimator<S> est;

@@ -156,6 +156,33 @@ TYPED_TEST(Lie, LogOfExpBelowPi) {
   }
 }
 
+// eq 78, 91 near the identity (a tick's tracking error): relative to the angle, within a few ulp
+// of the long-double log of the same matrix, on both sides of the short series (LogSeries) and of
+// the long one (sin^2 < 0.01).
+TYPED_TEST(Lie, LogNearTheIdentityIsRelativelyExact) {
+  using S = TypeParam;
+  using L = long double;
+  Rng rng(106);
+  const double edge = std::asin(std::sqrt(double(LogSeries<S>::short_below)));
+  std::vector<double> ts = {1e-7, 1e-5, 1e-3, 0.003, 0.03, 0.0999, 0.1, 0.1001, 0.1002};
+  for (double f : {0.999, 0.9999, 1.0, 1.0001, 1.001}) ts.push_back(edge * f);
+  const double tol = std::is_same_v<S, float> ? 4e-7 : 2e-15;  // relative (measured worst: below 2 ulp)
+  for (int axis = 0; axis < 6; ++axis) {
+    const Vec3<double> a = axis < 3 ? Vec3<double>(Vec3<double>::Unit(axis)) : rng.unit3();
+    for (double t : ts) {
+      const Mat3<S> R = so3::exp<S>(to<S>(Vec3<double>(a * t)));
+      const Eigen::Matrix<L, 3, 3> Rl = R.template cast<L>();
+      const Eigen::Matrix<L, 3, 1> v(L(0.5) * (Rl(2, 1) - Rl(1, 2)), L(0.5) * (Rl(0, 2) - Rl(2, 0)),
+                                     L(0.5) * (Rl(1, 0) - Rl(0, 1)));
+      const L sn = v.norm(), cs = L(0.5) * (Rl.trace() - L(1));
+      const Eigen::Matrix<L, 3, 1> want = (std::atan2(sn, cs) / sn) * v;
+      const Vec3<S> got = so3::log<S>(R);
+      const L err = (got.template cast<L>() - want).norm() / want.norm();
+      EXPECT_LT(double(err), tol) << "t = " << t << ", axis " << a.transpose();
+    }
+  }
+}
+
 // eq 78, 91, correction 5: at exactly pi (x, y, z, random axes, Q Rx(pi) Q^T) the log is on the
 // cut locus: angle exactly pi, log = +-pi axis, exp(log R) = exp(-log R) = R.
 TYPED_TEST(Lie, LogAtPi) {
