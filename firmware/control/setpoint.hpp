@@ -188,7 +188,9 @@ template <typename S> class SetpointGenerator {
     S pitch_rate = S(0);
     if (command_.follow_pitch) pitch_rate = chase(follow_elevation_, elevation, dt_);
     // Pitch about the entry heading's lateral axis (left), then yaw about the vertical.
-    const Vec3<S> lateral(-std::sin(entry_heading_), std::cos(entry_heading_), S(0));
+    S sh, ch;
+    sincos<S>(entry_heading_, sh, ch);
+    const Vec3<S> lateral(-sh, ch, S(0));
     const Mat3<S> Rz = so3::exp<S>(Vec3<S>(S(0), S(0), wrap_angle<S>(follow_heading_ - entry_heading_)));
     const Mat3<S> Rp = so3::exp<S>(Vec3<S>(lateral * -(follow_elevation_ - entry_elevation_)));
     goal_ = Rz * Rp * entry_;

@@ -5,6 +5,8 @@
 // Freestanding: fixed-size Eigen only, no heap, no exceptions, templated on the scalar.
 #pragma once
 
+#include "sincos.hpp"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -52,7 +54,7 @@ template <typename S, std::size_t K> inline S poly(const S (&c)[K], S x) {
 // A = sin t / t
 template <typename S> inline S sinc(S t) {
   if (std::abs(t) < LieThresholds<S>::tiny) return S(1) - t * t / S(6);
-  return std::sin(t) / t;
+  return gimbal::sin<S>(t) / t;
 }
 // B = (1 - cos t) / t^2 = (sin(t/2)/(t/2))^2 / 2, free of cancellation.
 template <typename S> inline S one_minus_cos_over_t2(S t) {
@@ -66,7 +68,7 @@ template <typename S> inline S t_minus_sin_over_t3(S t) {
                               S(1) / S(39916800), S(-1) / S(6227020800.0L)};
     return poly(c, t * t);
   }
-  return (t - std::sin(t)) / (t * t * t);
+  return (t - gimbal::sin<S>(t)) / (t * t * t);
 }
 // D = 1/t^2 - (1 + cos t) / (2 t sin t), the coefficient of hat^2 in J^{-1}.
 template <typename S> inline S jinv_coefficient(S t) {
@@ -76,8 +78,9 @@ template <typename S> inline S jinv_coefficient(S t) {
     return poly(c, t * t);
   }
   // (1 + cos t) / sin t = cot(t/2): finite at t = pi.
-  const S h = t / S(2);
-  return S(1) / (t * t) - std::cos(h) / (S(2) * t * std::sin(h));
+  S sh, ch;
+  sincos<S>(t / S(2), sh, ch);
+  return S(1) / (t * t) - ch / (S(2) * t * sh);
 }
 // (t^2 + 2 cos t - 2) / (2 t^4)
 template <typename S> inline S se3_q_c3(S t) {
@@ -87,7 +90,7 @@ template <typename S> inline S se3_q_c3(S t) {
     return poly(c, t * t);
   }
   const S t2 = t * t;
-  return (t2 + S(2) * std::cos(t) - S(2)) / (S(2) * t2 * t2);
+  return (t2 + S(2) * gimbal::cos<S>(t) - S(2)) / (S(2) * t2 * t2);
 }
 // (2 t - 3 sin t + t cos t) / (2 t^5)
 template <typename S> inline S se3_q_c4(S t) {
@@ -97,7 +100,7 @@ template <typename S> inline S se3_q_c4(S t) {
     return poly(c, t * t);
   }
   const S t2 = t * t;
-  return (S(2) * t - S(3) * std::sin(t) + t * std::cos(t)) / (S(2) * t2 * t2 * t);
+  return (S(2) * t - S(3) * gimbal::sin<S>(t) + t * gimbal::cos<S>(t)) / (S(2) * t2 * t2 * t);
 }
 }  // namespace detail
 
@@ -316,7 +319,8 @@ template <typename S> inline Vec6<S> log(const SE3<S>& g) {
 template <typename S> inline SE3<S> exp_unit_screw(const Vec6<S>& A, S theta) {
   const Vec3<S> xi = A.template head<3>();
   const Vec3<S> u = A.template tail<3>();
-  const S s = std::sin(theta), c = std::cos(theta);
+  S s, c;
+  sincos<S>(theta, s, c);
   // hat(xi)^2 = xi xi^T - I for a unit xi.
   SE3<S> g;
   g.R.noalias() = ((S(1) - c) * xi) * xi.transpose();

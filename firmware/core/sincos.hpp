@@ -5,17 +5,22 @@
 // classic minimax kernels on [-pi/4, pi/4] (Cody and Waite; the coefficients of Sun's
 // fdlibm k_sin.c / k_cos.c) give the same values to about 1 ulp in a third of the time.
 // Arguments beyond 2^19 pi/2 in magnitude, and non-finite ones, go to the standard library.
-// Float uses the standard library: its sincosf is already fast.
+//
+// Float has its own (and gimbal::sin, gimbal::cos for single calls): newlib's sinf and cosf pull
+// about 4 KB of argument reduction (Payne-Hanek's tables) into a Cortex-M image for angles no
+// joint reaches, and cost two calls. A three-part Cody-Waite reduction (pi/2 in pieces of 12, 12
+// and 24 bits, exact products for |x| < 2^12 pi/2) and the same kernels evaluated in float are
+// within 2 ulp of the C library's below 6433 rad; beyond, to about the argument's own ulp; and
+// from 2^20 rad, where a float angle's resolution is 0.06 rad or worse, only bounded (from 2^22,
+// sin 0 and cos 1). NaN and infinities give NaN.
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 namespace gimbal {
 
-template <typename S> inline void sincos(S x, S& s, S& c) {
-  s = std::sin(x);
-  c = std::cos(x);
-}
+template <typename S> inline void sincos(S x, S& s, S& c);
 
 namespace detail {
 // The fdlibm kernels: sin and cos of r + rt for |r| <= pi/4, rt the tail of a reduced argument.
@@ -37,7 +42,53 @@ inline void sincos_kernel(double r, double rt, double& sr, double& cr) {
   const double one_minus_hz = 1.0 - hz;
   cr = one_minus_hz + (((1.0 - one_minus_hz) - hz) + (z * cp - r * rt));
 }
+// The same kernels in float, their coefficients rounded to float and cut after r^9 and r^8 (the
+// next terms are below 3e-9 on |r| <= pi/4, under an ulp); bounded up to |r| = pi/2, where the
+// reduction of a huge argument may leave r.
+inline void sincos_kernel(float r, float& sr, float& cr) {
+  const float z = r * r;
+  sr = r + r * z * (-1.66666672e-01f + z * (8.33333377e-03f + z * (-1.98412701e-04f + z * 2.75573143e-06f)));
+  cr = 1.0f - 0.5f * z + z * z * (4.16666679e-02f + z * (-1.38888892e-03f + z * (2.48015876e-05f + z * -2.75573143e-07f)));
+}
 }  // namespace detail
+
+template <> inline void sincos<float>(float x, float& s, float& c) {
+  const float a = x < 0.0f ? -x : x;
+  if (a < 0.785f) {
+    detail::sincos_kernel(x, s, c);
+    return;
+  }
+  if (!(a < 3.0e38f)) {  // infinities and NaN
+    s = c = x - x;
+    return;
+  }
+  // x = k pi/2 + r, k by the 1.5 * 2^23 shift (round to nearest, exact for |k| < 2^22).
+  constexpr float two_over_pi = 6.36619747e-01f;
+  constexpr float pio2_1 = 1.57080078125f;          // 12 bits
+  constexpr float pio2_2 = -4.45358455181121826e-06f;  // the next 12
+  constexpr float pio2_3 = -8.70551630782756538e-10f;  // the rest, rounded
+  constexpr float shift = 12582912.0f;
+  float r, kf;
+  if (a < 4194304.0f) {
+    kf = (x * two_over_pi + shift) - shift;
+    r = ((x - kf * pio2_1) - kf * pio2_2) - kf * pio2_3;
+  } else {
+    // |x| >= 2^22: an integer already, and its quadrant beyond any meaning; bounded: r in the
+    // kernels' range.
+    kf = 0.0f;
+    r = 0.0f;
+  }
+  if (r > 1.5707964f) r = 1.5707964f;
+  if (r < -1.5707964f) r = -1.5707964f;
+  float sr, cr;
+  detail::sincos_kernel(r, sr, cr);
+  switch (static_cast<long>(kf) & 3) {
+    case 0: s = sr; c = cr; break;
+    case 1: s = cr; c = -sr; break;
+    case 2: s = -sr; c = -cr; break;
+    default: s = -cr; c = sr; break;
+  }
+}
 
 template <> inline void sincos<double>(double x, double& s, double& c) {
   // |x| < 0.785 (below pi/4, so k = 0 below): no reduction, r = x and rt = 0 exactly, the same
@@ -72,6 +123,18 @@ template <> inline void sincos<double>(double x, double& s, double& c) {
     case 2: s = -sr; c = -cr; break;
     default: s = -cr; c = sr; break;
   }
+}
+
+/// sin and cos alone: the C library's in double, sincos<float>'s in float.
+template <typename S> inline S sin(S x) {
+  S s = S(0), c = S(0);
+  if constexpr (std::is_same_v<S, float>) sincos<S>(x, s, c); else s = std::sin(x);
+  return s;
+}
+template <typename S> inline S cos(S x) {
+  S s = S(0), c = S(0);
+  if constexpr (std::is_same_v<S, float>) sincos<S>(x, s, c); else c = std::cos(x);
+  return c;
 }
 
 }  // namespace gimbal
