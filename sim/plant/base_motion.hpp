@@ -145,11 +145,13 @@ inline Envelope window(double t, double start, double duration, double ramp) {
 
 /// Sum of tones x(t) = sum a_k sin(w_k t + phi_k).
 ///
-/// The plant samples it at RK4's half steps, one after the other: a call one step after the
-/// previous one (the same step, to 1e-9 of it) turns every tone's (sin, cos) by the step's
+/// The plant samples it at RK4's half steps, one after the other (at()): a call one step after
+/// the previous one (the same step, to 1e-9 of it) turns every tone's (sin, cos) by the step's
 /// rotation, a complex multiply instead of a sin and a cos (the tones were three quarters of
 /// the SIL's time); every kReanchor steps, and at any other time, it evaluates them directly,
-/// so the turned values stay within about 1e-12 of the direct ones.
+/// so the turned values stay within about 1e-12 of the direct ones. Everyone else (the
+/// autopilot's samples, the log) calls direct(), which leaves that sequence alone: a log must
+/// not move the plant's round-off, which the closed loop grows into a different run.
 struct ToneSum {
   static constexpr int kReanchor = 64;
   std::array<double, kMaxTones> omega{}, amp{}, phase{};
@@ -170,6 +172,19 @@ struct ToneSum {
       amp[k] = a / std::pow(omega[k], order);
     }
   }
+  /// The sum at t, evaluated directly; no state changes.
+  Signal direct(double t) const {
+    Signal s;
+    for (std::size_t k = 0; k < std::size_t(count); ++k) {
+      double sn, cs;
+      sincos<double>(omega[k] * t + phase[k], sn, cs);
+      s.x += amp[k] * sn;
+      s.xd += amp[k] * omega[k] * cs;
+      s.xdd -= amp[k] * omega[k] * omega[k] * sn;
+    }
+    return s;
+  }
+  /// The sum at t, the next of a sequence of equal steps (the plant's).
   Signal at(double t) const {
     if (count == 0) return Signal{};
     const double dt = t - last_t_;
@@ -291,8 +306,17 @@ template <typename S> class BaseMotionGenerator {
   BaseMotion<S> at(double t) const { return sample(t).motion; }
   Vec3<S> acceleration_world(double t) const { return sample(t).acceleration_world; }
 
-  /// Everything at time t [s], computed in double.
-  BaseMotionSample<S> sample(double t) const {
+  /// Everything at time t [s], computed in double; touches nothing the plant's sequence keeps.
+  BaseMotionSample<S> sample(double t) const { return evaluate(t, false); }
+  /// The same for the plant's RK4 stages, one after the other: the tones turned from the previous
+  /// call's (ToneSum::at). Equal to sample(t) within 1e-12 of the tones' amplitude.
+  BaseMotionSample<S> sample_next(double t) const { return evaluate(t, true); }
+
+  const BaseMotionConfig<S>& config() const { return config_; }
+
+ private:
+  BaseMotionSample<S> evaluate(double t, bool sequential) const {
+    const auto tones = [t, sequential](const ToneSum& x) { return sequential ? x.at(t) : x.direct(t); };
     // Vehicle attitude (roll, pitch, yaw) and world position signals.
     Signal ang[3], pos[3];
     ang[0].x = double(config_.roll);
@@ -301,9 +325,9 @@ template <typename S> class BaseMotionGenerator {
     for (int a = 0; a < 3; ++a) {
       const auto k = std::size_t(a);
       const double gs = double(config_.gust.start_s), gr = double(config_.gust.ramp_s);
-      ang[k] += gated(gust_angle_[k].at(t), t, gs, gr);
+      ang[k] += gated(tones(gust_angle_[k]), t, gs, gr);
       pos[k].x = double(config_.position(a));
-      pos[k] += gated(gust_linear_[k].at(t), t, gs, gr);
+      pos[k] += gated(tones(gust_linear_[k]), t, gs, gr);
     }
     for (const auto& m : config_.maneuvers) {
       if (m.kind == ManeuverKind::none) continue;
@@ -338,14 +362,14 @@ template <typename S> class BaseMotionGenerator {
     Rotation rot = euler_zyx(ang[0], ang[1], ang[2]);
     const double vs = double(config_.vibration.start_s), vr = double(config_.vibration.ramp_s);
     if (vib_angle_[0].count + vib_angle_[1].count + vib_angle_[2].count > 0)
-      rot = compose(rot, euler_zyx(gated(vib_angle_[0].at(t), t, vs, vr), gated(vib_angle_[1].at(t), t, vs, vr),
-                                   gated(vib_angle_[2].at(t), t, vs, vr)));
+      rot = compose(rot, euler_zyx(gated(tones(vib_angle_[0]), t, vs, vr), gated(tones(vib_angle_[1]), t, vs, vr),
+                                   gated(tones(vib_angle_[2]), t, vs, vr)));
     // Position p = p_w + R r (r: body-frame vibration displacement).
     Vec3<double> p(pos[0].x, pos[1].x, pos[2].x), pd(pos[0].xd, pos[1].xd, pos[2].xd),
         pdd(pos[0].xdd, pos[1].xdd, pos[2].xdd);
     if (vib_linear_[0].count + vib_linear_[1].count + vib_linear_[2].count > 0) {
-      const Signal r0 = gated(vib_linear_[0].at(t), t, vs, vr), r1 = gated(vib_linear_[1].at(t), t, vs, vr),
-                   r2 = gated(vib_linear_[2].at(t), t, vs, vr);
+      const Signal r0 = gated(tones(vib_linear_[0]), t, vs, vr), r1 = gated(tones(vib_linear_[1]), t, vs, vr),
+                   r2 = gated(tones(vib_linear_[2]), t, vs, vr);
       const Vec3<double> r(r0.x, r1.x, r2.x), rd(r0.xd, r1.xd, r2.xd), rdd(r0.xdd, r1.xdd, r2.xdd);
       const Vec3<double>& w = rot.w;
       p += rot.R * r;
@@ -365,9 +389,6 @@ template <typename S> class BaseMotionGenerator {
     return out;
   }
 
-  const BaseMotionConfig<S>& config() const { return config_; }
-
- private:
   BaseMotionConfig<S> config_;
   std::array<ToneSum, 3> vib_angle_{}, vib_linear_{}, gust_angle_{}, gust_linear_{};
 };

@@ -319,7 +319,7 @@ template <typename S, int N> class PlantSimulation {
     cache_next_ ^= 1;
     c.t = t;
     c.valid = true;
-    c.motion = base_gen_.at(t);
+    c.motion = base_gen_.sample_next(t).motion;
     return c.motion;
   }
 

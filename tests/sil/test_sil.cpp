@@ -106,6 +106,28 @@ TEST(Runner, SameSeedSameRunDifferentSeedDifferentRun) {
   EXPECT_NE(a.error.rms, c.error.rms);
 }
 
+// --log writes what the run computes and changes nothing of it: the log's and the autopilot's
+// samples of the base motion do not touch the plant's tone sequence (ToneSum::direct), whose
+// round-off the closed loop would grow into a different run (lookdown_pan's peak moved from
+// 0.1001 to 0.1037 deg with --log before).
+TEST(Runner, LoggingDoesNotChangeTheRun) {
+  sil::Scenario sc = sil::parse_scenario(base_scenario() +
+                                             "[base.vibration]\nangular_rms_dps = [1, 1, 0.5]\nlinear_rms = [0.5, 0.5, 1]\n"
+                                             "[autopilot]\nrate_hz = 50\nlatency_ms = 20\n",
+                                         "logged.toml");
+  sil::RunOptions plain;
+  const sil::RunResult a = sil::run_scenario(sc, plain);
+  std::ostringstream csv;
+  sil::RunOptions logged;
+  logged.log = &csv;
+  const sil::RunResult b = sil::run_scenario(sc, logged);
+  ASSERT_GT(csv.str().size(), 1000u);
+  EXPECT_EQ(a.error.rms, b.error.rms);
+  EXPECT_EQ(a.error.max, b.error.max);
+  EXPECT_EQ(a.estimate_error.max, b.estimate_error.max);
+  EXPECT_EQ(a.torque_rms, b.torque_rms);
+}
+
 // The full-stack path (`gimbal sim --can-config`): deterministic; every tick's three MIT
 // commands reach the emulated drives and their replies come back; the error stays within a
 // bound of the plain SIL at the same loop rate; a 2-axis model or --float is refused.

@@ -224,6 +224,15 @@ TEST(BaseMotion, TonesTurnedStepByStepEqualTheDirectSum) {
   // Going back in time, or jumping, evaluates directly.
   ToneSum direct = fresh;
   EXPECT_EQ(seq.at(0.5).x, direct.at(0.5).x);
+  EXPECT_EQ(fresh.direct(0.5).x, direct.at(0.5).x);
+  // direct() leaves a sequence alone: the same steps with direct() calls between them give the
+  // same bits.
+  ToneSum s1 = fresh, s2 = fresh;
+  for (std::int64_t k = 0; k <= 1000; ++k) {
+    const double t = double(k * 62'500) * 1e-9;
+    if (k % 7 == 0) (void)s2.direct(t - 0.02);
+    ASSERT_EQ(s1.at(t).xdd, s2.at(t).xdd) << k;
+  }
 }
 
 // The float generator evaluates in double and rounds once: within a few float ulps of the
