@@ -20,7 +20,11 @@
 
 namespace gimbal {
 
-template <typename S> inline void sincos(S x, S& s, S& c);
+/// Any other scalar: the standard library's (float and double have their own below).
+template <typename S> inline void sincos(S x, S& s, S& c) {
+  s = std::sin(x);
+  c = std::cos(x);
+}
 
 namespace detail {
 // The fdlibm kernels: sin and cos of r + rt for |r| <= pi/4, rt the tail of a reduced argument.
