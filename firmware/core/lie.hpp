@@ -25,23 +25,17 @@ template <typename S> using Mat6 = Eigen::Matrix<S, 6, 6>;
 /// catastrophically (t - sin t, 1 - cos t, ...). Chosen so both branches are
 /// accurate to a few ulp of the scalar (docs/math.md, "Numerics").
 template <typename S> struct LieThresholds;
+/// log_short: so3::log near the identity takes asin(s)/s to s^6 below this sin^2 of the angle
+/// (the rest, 0.031 sin^8, is below 3e-18 in double and 3e-10 in float: under an ulp).
 template <> struct LieThresholds<double> {
   static constexpr double series = 0.5;     // [rad]
   static constexpr double tiny = 1e-8;      // [rad] sin(t)/t and friends
+  static constexpr double log_short = 1e-4;
 };
 template <> struct LieThresholds<float> {
   static constexpr float series = 1.5f;     // [rad]
   static constexpr float tiny = 1e-3f;      // [rad]
-};
-
-/// so3::log near the identity: below this sin^2 of the angle, asin(s)/s to s^6 (the rest,
-/// 0.031 sin^8, is below 3e-18 in double and 3e-10 in float: under an ulp).
-template <typename S> struct LogSeries;
-template <> struct LogSeries<double> {
-  static constexpr double short_below = 1e-4;
-};
-template <> struct LogSeries<float> {
-  static constexpr float short_below = 1e-2f;
+  static constexpr float log_short = 1e-2f;
 };
 
 namespace detail {
@@ -194,7 +188,7 @@ template <typename S> inline Vec3<S> log(const Mat3<S>& R) {
   if (tr > S(2.99)) {
     const Vec3<S> v(S(0.5) * (R(2, 1) - R(1, 2)), S(0.5) * (R(0, 2) - R(2, 0)), S(0.5) * (R(1, 0) - R(0, 1)));
     const S x = v.x() * v.x() + v.y() * v.y() + v.z() * v.z();  // sin^2 t
-    if (x < LogSeries<S>::short_below) {
+    if (x < LieThresholds<S>::log_short) {
       // The same series to s^6: the rest is below 0.031 x^4, under an ulp here (a tracking
       // error of a tick is far below 0.01 rad).
       return (S(1) + x * (S(1) / S(6) + x * (S(3) / S(40) + x * (S(5) / S(112))))) * v;

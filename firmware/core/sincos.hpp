@@ -46,6 +46,15 @@ inline void sincos_kernel(double r, double rt, double& sr, double& cr) {
   const double one_minus_hz = 1.0 - hz;
   cr = one_minus_hz + (((1.0 - one_minus_hz) - hz) + (z * cp - r * rt));
 }
+// sin and cos of x = k pi/2 + r from those of r.
+template <typename S> inline void by_quadrant(long k, S sr, S cr, S& s, S& c) {
+  switch (k & 3) {
+    case 0: s = sr; c = cr; break;
+    case 1: s = cr; c = -sr; break;
+    case 2: s = -sr; c = -cr; break;
+    default: s = -cr; c = sr; break;
+  }
+}
 // The same kernels in float, their coefficients rounded to float and cut after r^9 and r^8 (the
 // next terms are below 3e-9 on |r| <= pi/4, under an ulp); bounded up to |r| = pi/2, where the
 // reduction of a huge argument may leave r.
@@ -86,12 +95,7 @@ template <> inline void sincos<float>(float x, float& s, float& c) {
   if (r < -1.5707964f) r = -1.5707964f;
   float sr, cr;
   detail::sincos_kernel(r, sr, cr);
-  switch (static_cast<long>(kf) & 3) {
-    case 0: s = sr; c = cr; break;
-    case 1: s = cr; c = -sr; break;
-    case 2: s = -sr; c = -cr; break;
-    default: s = -cr; c = sr; break;
-  }
+  detail::by_quadrant(static_cast<long>(kf), sr, cr, s, c);
 }
 
 template <> inline void sincos<double>(double x, double& s, double& c) {
@@ -121,12 +125,7 @@ template <> inline void sincos<double>(double x, double& s, double& c) {
   const double rt = (t - r) - w - kd * pio2_2t;  // tail of the reduced argument
   double sr, cr;
   detail::sincos_kernel(r, rt, sr, cr);
-  switch (k & 3) {
-    case 0: s = sr; c = cr; break;
-    case 1: s = cr; c = -sr; break;
-    case 2: s = -sr; c = -cr; break;
-    default: s = -cr; c = sr; break;
-  }
+  detail::by_quadrant(k, sr, cr, s, c);
 }
 
 /// sin and cos alone: the C library's in double, sincos<float>'s in float.

@@ -174,15 +174,9 @@ struct ToneSum {
   }
   /// The sum at t, evaluated directly; no state changes.
   Signal direct(double t) const {
-    Signal s;
-    for (std::size_t k = 0; k < std::size_t(count); ++k) {
-      double sn, cs;
-      sincos<double>(omega[k] * t + phase[k], sn, cs);
-      s.x += amp[k] * sn;
-      s.xd += amp[k] * omega[k] * cs;
-      s.xdd -= amp[k] * omega[k] * omega[k] * sn;
-    }
-    return s;
+    std::array<double, kMaxTones> sn{}, cs{};
+    for (std::size_t k = 0; k < std::size_t(count); ++k) sincos<double>(omega[k] * t + phase[k], sn[k], cs[k]);
+    return sum(sn, cs);
   }
   /// The sum at t, the next of a sequence of equal steps (the plant's).
   Signal at(double t) const {
@@ -210,12 +204,7 @@ struct ToneSum {
       }
       turned_ = 0;
     }
-    Signal s;
-    for (std::size_t k = 0; k < n; ++k) {
-      s.x += amp[k] * sn_[k];
-      s.xd += amp[k] * omega[k] * cs_[k];
-      s.xdd -= amp[k] * omega[k] * omega[k] * sn_[k];
-    }
+    const Signal s = sum(sn_, cs_);
     last_t_ = t;
     have_last_ = true;
     last_ = s;
@@ -223,6 +212,16 @@ struct ToneSum {
   }
 
  private:
+  // The sum and its derivatives from each tone's sin and cos.
+  Signal sum(const std::array<double, kMaxTones>& sn, const std::array<double, kMaxTones>& cs) const {
+    Signal s;
+    for (std::size_t k = 0; k < std::size_t(count); ++k) {
+      s.x += amp[k] * sn[k];
+      s.xd += amp[k] * omega[k] * cs[k];
+      s.xdd -= amp[k] * omega[k] * omega[k] * sn[k];
+    }
+    return s;
+  }
   mutable std::array<double, kMaxTones> sn_{}, cs_{}, dsn_{}, dcs_{};  // sin, cos of each tone now; of its step
   mutable double last_t_ = 0, step_ = -1;
   mutable int turned_ = 0;

@@ -157,13 +157,13 @@ TYPED_TEST(Lie, LogOfExpBelowPi) {
 }
 
 // eq 78, 91 near the identity (a tick's tracking error): relative to the angle, within a few ulp
-// of the long-double log of the same matrix, on both sides of the short series (LogSeries) and of
+// of the long-double log of the same matrix, on both sides of the short series (LieThresholds::log_short) and of
 // the long one (sin^2 < 0.01).
 TYPED_TEST(Lie, LogNearTheIdentityIsRelativelyExact) {
   using S = TypeParam;
   using L = long double;
   Rng rng(106);
-  const double edge = std::asin(std::sqrt(double(LogSeries<S>::short_below)));
+  const double edge = std::asin(std::sqrt(double(LieThresholds<S>::log_short)));
   std::vector<double> ts = {1e-7, 1e-5, 1e-3, 0.003, 0.03, 0.0999, 0.1, 0.1001, 0.1002};
   for (double f : {0.999, 0.9999, 1.0, 1.0001, 1.001}) ts.push_back(edge * f);
   const double tol = std::is_same_v<S, float> ? 4e-7 : 2e-15;  // relative (measured worst: below 2 ulp)
