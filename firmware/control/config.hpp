@@ -51,6 +51,27 @@ template <typename S> inline Gains<S> gains_from_bandwidth(const Tuning<S>& t) {
 /// Ticks of commands the controller keeps to predict across the IMU's latency (CommandHistory).
 inline constexpr int kCommandHistoryTicks = 32;
 
+enum class Mode : std::uint8_t {
+  lock = 0,      ///< hold the world orientation captured on entry
+  follow = 1,    ///< follow the vehicle's heading (and optionally pitch) with deadband and time constant
+  fpv = 2,       ///< follow the vehicle's whole attitude (first-person view), smoothed
+  rate = 3,      ///< integrate rate commands: pan about world vertical, tilt and roll about the camera's axes
+  angle = 4,     ///< go to and hold an orientation given in the world or the vehicle frame
+  recenter = 5,  ///< return to the joints' zero pose relative to the vehicle, then lock or follow
+};
+
+inline const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::lock: return "lock";
+    case Mode::follow: return "follow";
+    case Mode::fpv: return "fpv";
+    case Mode::rate: return "rate";
+    case Mode::angle: return "angle";
+    case Mode::recenter: return "recenter";
+  }
+  return "unknown";
+}
+
 template <typename S> struct EstimatorConfig {
   S crossover_hz = S(0.02);        ///< complementary-filter crossover (accelerometer vs gyro)
   S bias_crossover_hz = S(0.004);  ///< gyro-bias integrator corner (Ki = w_b^2 of the filter)
@@ -65,8 +86,19 @@ template <typename S> struct EstimatorConfig {
   /// moves while the camera holds still (the magnitude out of the gate, or rotor ripple). The recenter turns the camera
   /// within it, and an accelerometer bias tilts the estimate by a different angle in the new
   /// pose: at the run's crossover that change took tens of seconds to settle.
-  S levelling_s = S(2.0);
+  S levelling_s = S(5.0);
   S levelling_crossover_hz = S(0.5);
+  /// The accelerometer's bias as a filter state (AccelBiasFilter): its prior standard deviation
+  /// per axis [m/s^2] (0: not estimated, the complementary filter corrects the tilt alone), its
+  /// random walk [m/s^2/sqrt(s)], and the vehicle's acceleration the filter expects, as white
+  /// noise [m/s^2/sqrt(Hz)].
+  S accel_bias_sigma = S(0.05);
+  S accel_bias_walk = S(1e-4);
+  S vehicle_accel_density = S(0.1);
+  /// ... and the autopilot's acceleration's error, aided (aid()) [m/s^2/sqrt(Hz)].
+  S autopilot_accel_density = S(0.08);
+  /// ... and what the accelerometer reads beyond gravity at rest, while levelling [m/s^2/sqrt(Hz)].
+  S levelling_accel_density = S(0.002);
   S heading_crossover_hz = S(0.02); ///< yaw slaved to the autopilot's heading at this crossover (when it sends attitude)
   S base_accel_filter_hz = S(30);  ///< low-pass of the base linear acceleration estimate
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
@@ -131,6 +163,13 @@ template <typename S, int N> struct ControllerConfig {
   /// On the first activation, go to the joints' zero pose (camera level and forward, what a
   /// gimbal does at power-up) and lock there; else lock where the camera hangs.
   bool recenter_on_start = true;
+  /// The mode once active: after the start's recenter (and probe), or at once without the
+  /// recenter (lock, follow or fpv).
+  Mode start_mode = Mode::lock;
+  /// ... and then, while the estimator levels, turn the camera by this angle about a second axis
+  /// and back, so that the accelerometer's bias is known in every direction (Controller::probe;
+  /// 0: no probe) [rad].
+  S bias_probe_angle = S(1.0471975511965976);  // 60 deg
   /// The autopilot's vehicle state is ignored once older than this (it stopped sending).
   std::int64_t vehicle_timeout_ns = 500'000'000;
   EstimatorConfig<S> estimator{};
@@ -183,6 +222,15 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
   if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))
     return "estimator.base_angular_accel_filter_hz: must be positive";
   if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
+  if (bad(e.accel_bias_sigma) || e.accel_bias_sigma < S(0) || e.accel_bias_sigma > S(10))
+    return "estimator.accel_bias_sigma: must be in [0, 10] m/s^2";
+  if (bad(e.accel_bias_walk) || e.accel_bias_walk < S(0) || e.accel_bias_walk > S(1))
+    return "estimator.accel_bias_walk: must be in [0, 1] m/s^2/sqrt(s)";
+  if (bad(e.vehicle_accel_density) || e.vehicle_accel_density <= S(0) || bad(e.autopilot_accel_density) ||
+      e.autopilot_accel_density <= S(0) || bad(e.levelling_accel_density) || e.levelling_accel_density <= S(0))
+    return "estimator.vehicle_accel_density, autopilot_accel_density, levelling_accel_density: must be positive";
+  if (bad(c.bias_probe_angle) || c.bias_probe_angle < S(0) || c.bias_probe_angle > S(2.1))
+    return "bias_probe_angle: must be in [0, 120 deg]";
   if (e.imu_latency_ns < 0 || e.imu_latency_ns > 100'000'000) return "estimator.imu_latency: must be in [0, 100 ms]";
   const SetpointConfig<S>& s = c.setpoint;
   if (bad(s.max_rate) || s.max_rate <= S(0)) return "setpoint.max_rate: must be positive";

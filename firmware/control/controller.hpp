@@ -68,6 +68,7 @@ template <typename S, int N> class Controller {
     state_ = hal::Lifecycle::inactive;
     reason_ = FaultReason::none;
     activated_once_ = false;
+    probe_ = Probe::off;
     heading_aligned_ = false;
     last_vehicle_ns_ = 0;
     history_.reset();
@@ -99,6 +100,7 @@ template <typename S, int N> class Controller {
       return false;
     }
     setpoint_.command(c);
+    probe_ = Probe::off;  // the user's command ends the start-up probe
     return true;
   }
 
@@ -205,6 +207,7 @@ template <typename S, int N> class Controller {
     Vec3<S> commanded = Vec3<S>::Zero();  // the tool acceleration this tick's torque asks for
     if (state_ == hal::Lifecycle::active) {
       if constexpr (N < 3) follow_unreachable();
+      if (probe_ != Probe::off) probe(in.now_ns);
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
       const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_);
@@ -269,7 +272,13 @@ template <typename S, int N> class Controller {
     if (!activated_once_ && config_.recenter_on_start) {
       Command<S> c;
       c.mode = Mode::recenter;
-      c.after_recenter = Mode::lock;
+      c.after_recenter = config_.start_mode;
+      setpoint_.command(c);
+      probe_ = config_.bias_probe_angle > S(0) ? Probe::home : Probe::off;
+      probe_since_ = -1;
+    } else if (!activated_once_ && config_.start_mode != Mode::lock) {
+      Command<S> c;
+      c.mode = config_.start_mode;
       setpoint_.command(c);
     }
     activated_once_ = true;
@@ -279,6 +288,75 @@ template <typename S, int N> class Controller {
     reason_ = FaultReason::none;
     clear_since_ = -1;
     state_ = hal::Lifecycle::active;
+  }
+
+  /// The start-up probe (docs/tuning.md, "Accelerometer bias"): the start's recenter turns the
+  /// camera about one axis, which shows the accelerometer's bias across that axis only. While the
+  /// vehicle still sits levelling, one joint turns the camera by bias_probe_angle about a second
+  /// axis and back, each pose held still for kProbeHoldNs, so that the bias filter sees all of
+  /// it before the flight. The joint is the one whose axis is most across the least-known
+  /// direction, turned the way its limits allow. Skipped when the bias is known already, ended
+  /// (back home) when the levelling ends, and by any user command.
+  [[gnu::cold]] void probe(hal::TimeNs now) {
+    const bool levelling = estimator_.levelling();
+    const Mode m = setpoint_.mode();
+    const bool at_goal = so3::log<S>(Mat3<S>(setpoint_.goal() * setpoint_.reference().R.transpose())).norm() <
+                             config_.setpoint.recenter_tolerance &&
+                         setpoint_.reference().rate.norm() < S(0.05);
+    switch (probe_) {
+      case Probe::off: break;
+      case Probe::home:
+        if (m == Mode::recenter) break;  // the recenter runs
+        if (probe_since_ < 0) probe_since_ = now;
+        if (!levelling) {
+          probe_ = Probe::off;
+        } else if (now - probe_since_ >= kProbeHoldNs) {
+          // Only when the levelling has room for the whole probe: out, held, back and held.
+          const S turn = config_.bias_probe_angle / config_.setpoint.max_rate +
+                         config_.setpoint.max_rate / config_.setpoint.max_acceleration;
+          const bool room = estimator_.levelling_left() >= S(2) * (turn + S(1e-9) * S(kProbeHoldNs)) + S(0.3);
+          probe_ = room && start_probe() ? Probe::away : Probe::off;
+          probe_since_ = -1;
+        }
+        break;
+      case Probe::away:
+        if (at_goal && probe_since_ < 0) probe_since_ = now;
+        if (!levelling || (probe_since_ >= 0 && now - probe_since_ >= kProbeHoldNs)) {
+          Command<S> c;
+          c.mode = Mode::recenter;
+          c.after_recenter = config_.start_mode;
+          setpoint_.command(c);
+          probe_ = Probe::back;
+        }
+        break;
+      case Probe::back:
+        if (m != Mode::recenter) probe_ = Probe::off;
+        break;
+    }
+  }
+  [[gnu::cold]] bool start_probe() {
+    Vec3<S> v;
+    if (!estimator_.bias_unobserved(v, S(0.5))) return false;
+    const S angle = config_.bias_probe_angle, margin = S(0.1);
+    int best = -1;
+    S best_score = S(0.3), sign = S(1);
+    for (int i = 0; i < N; ++i) {
+      const Vec3<S> a = data_.body_jacobian.template block<3, 1>(0, i);
+      const S n = a.norm();
+      if (!(n > S(0.5))) continue;
+      const S score = (a / n).cross(v).norm();
+      const bool up = q_(i) + angle <= model_.upper(i) - margin, down = q_(i) - angle >= model_.lower(i) + margin;
+      if (score > best_score && (up || down)) {
+        best = i;
+        best_score = score;
+        sign = up ? S(1) : S(-1);
+      }
+    }
+    if (best < 0) return false;
+    const Vec3<S> a = data_.body_jacobian.template block<3, 1>(0, best).normalized();
+    const Mat3<S> goal = so3::exp<S>(Vec3<S>(sign * angle * (estimator_.orientation() * a))) * setpoint_.reference().R;
+    setpoint_.command_goal(goal);
+    return true;
   }
 
   /// Fewer than 3 axes: the part of the pose error that no joint motion can remove (outside the
@@ -356,6 +434,10 @@ template <typename S, int N> class Controller {
   hal::Lifecycle state_ = hal::Lifecycle::inactive;
   FaultReason reason_ = FaultReason::none;
   hal::TimeNs clear_since_ = -1, last_now_ = 0, last_vehicle_ns_ = 0;
+  enum class Probe : std::uint8_t { off, home, away, back };
+  static constexpr hal::TimeNs kProbeHoldNs = 800'000'000;  ///< each probe pose held still this long
+  Probe probe_ = Probe::off;
+  hal::TimeNs probe_since_ = -1;
   bool configured_ = false, start_requested_ = false, clear_requested_ = false, activated_once_ = false,
        heading_aligned_ = false;
 };

@@ -3,6 +3,7 @@
 // (vehicle) motion from the tool estimate, the joint states and eq 102.
 #pragma once
 
+#include "accel_bias_filter.hpp"
 #include "config.hpp"
 #include "geometry.hpp"
 #include "core/kinematics.hpp"
@@ -17,6 +18,9 @@ namespace gimbal::control {
 ///   tool turns slowly (it lies in turns). kP = 2 pi f_c, kI = (2 pi f_b)^2.
 /// Yaw about the world vertical is not observable from the accelerometer: it is held by the
 /// gyro (bias calibrated at rest) and can be slaved to the autopilot's heading (set_yaw_reference).
+/// With EstimatorConfig::accel_bias_sigma > 0 the accelerometer's bias is a state too
+/// (AccelBiasFilter): the proportional correction is then that filter's, on the accelerometer
+/// less its bias estimate, and the integrator takes ki / kP of it.
 template <typename S> class AttitudeEstimator {
  public:
   enum class Phase : std::uint8_t { calibrating = 0, running = 1 };
@@ -28,6 +32,10 @@ template <typename S> class AttitudeEstimator {
     ki_ = (two_pi * config.bias_crossover_hz) * (two_pi * config.bias_crossover_hz);
     kp_level_ = two_pi * config.levelling_crossover_hz;
     af_ = two_pi * config.accel_filter_hz;
+    bias_filter_.configure(config.accel_bias_sigma, config.accel_bias_walk, config.gravity);
+    r_vehicle_ = config.vehicle_accel_density * config.vehicle_accel_density;
+    r_aid_ = config.autopilot_accel_density * config.autopilot_accel_density;
+    r_level_ = config.levelling_accel_density * config.levelling_accel_density;
     reset();
   }
 
@@ -36,6 +44,8 @@ template <typename S> class AttitudeEstimator {
     phase_ = Phase::calibrating;
     R_.setIdentity();
     bias_.setZero();
+    accel_bias_.setZero();
+    bias_filter_.reset();
     rate_.setZero();
     restart_calibration();
     have_time_ = false;
@@ -44,6 +54,7 @@ template <typename S> class AttitudeEstimator {
     levelling_ = false;
     for (AidBin& b : bins_) b = AidBin{};
     last_bin_ = 0;
+    have_aid_from_ = false;
     have_record_ = false;
     have_comp_ = false;
     pending_.valid = false;
@@ -77,13 +88,18 @@ template <typename S> class AttitudeEstimator {
     if (!(dt > S(0)) || dt > config_.max_dt) {
       // A gap (IMU outage): do not integrate across it; re-level from this sample (the smallest
       // rotation that makes the estimate's up the measured one: tilt restored, heading kept).
-      const Vec3<S> a = sample.accel - accel_compensation;
-      if (a.norm() > S(0.5) * config_.gravity) {
+      const Vec3<S> a = sample.accel - accel_compensation - accel_bias_;
+      const bool relevel = a.norm() > S(0.5) * config_.gravity;
+      if (relevel) {
         const Vec3<S> u_pred = R_.row(2).transpose();
         R_ = R_ * rotation_between<S>(Vec3<S>(a / a.norm()), u_pred);
         orthonormalize<S>(R_);
       }
-      accel_f_ = R_ * (sample.accel - accel_compensation);
+      accel_f_ = R_ * a;
+      if (relevel && bias_filter_.started()) {  // one raw sample: vibration and all
+        const S v = config_.accel_gate * config_.gravity;
+        bias_filter_.level(R_, accel_f_.z() - config_.gravity, v * v);
+      }
       accel_rate_.setZero();
       accel_norm_fast_ = accel_f_.norm();
       have_record_ = false;  // nothing recorded across the gap
@@ -93,7 +109,7 @@ template <typename S> class AttitudeEstimator {
     // lag), then correct with the accelerometer sample of the same instant.
     R_ = mul<S>(R_, so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt))));
     // The compensated specific force in the world frame: recorded for aid(), and filtered.
-    const Vec3<S> f_raw = mul<S>(R_, Vec3<S>(sample.accel - accel_compensation));
+    const Vec3<S> f_raw = mul<S>(R_, Vec3<S>(sample.accel - accel_compensation - accel_bias_));
     if (have_record_) record(prev_ns, f_prev_, last_ns_, f_raw, !(w.norm() < config_.rate_gate));
     f_prev_ = f_raw;
     have_record_ = true;
@@ -124,19 +140,40 @@ template <typename S> class AttitudeEstimator {
       const bool moving = !(std::abs(n - config_.gravity) < gate) || !(std::abs(accel_norm_fast_ - config_.gravity) < gate) ||
                           !(ripple_sq_ < S(0.0625) * gate * gate);
       if ((moving && sample.timestamp_ns - still_since_ns_ >= kStillNs) ||
-          !(hal::seconds<S>(sample.timestamp_ns - levelling_start_ns_) < config_.levelling_s))
+          !(hal::seconds<S>(sample.timestamp_ns - levelling_start_ns_) < config_.levelling_s)) {
         levelling_ = false;
+      }
     }
     // Aided, the autopilot's acceleration corrects the tilt instead (aid()); the gyro holds it in
     // between. Levelling (at rest) uses the accelerometer whether aided or not.
     accel_used_ = (!aided_ || levelling_) && std::abs(n - config_.gravity) < gate &&
                   std::abs(accel_norm_fast_ - config_.gravity) < gate && w.norm() < config_.rate_gate;
-    if (accel_used_) {
+    // With the accelerometer-bias filter (EstimatorConfig::accel_bias_sigma > 0), it takes the
+    // tilt correction over from the calibration's end: while levelling, and unaided after it
+    // (aided, aid() feeds it), at the same crossovers while the camera keeps its pose.
+    const bool filtered = bias_filter_.started() && (levelling_ || !aided_);
+    if (bias_filter_.started() && !filtered) bias_filter_.advance(dt);  // time passes for aid()
+    // The rate low-passed as the force is (vibration is not a turn).
+    rate_f_ += (af_ * dt / (S(1) + af_ * dt)) * (w - rate_f_);
+    if (!(rate_f_.norm() < S(0.1) * config_.rate_gate)) moved_ns_ = sample.timestamp_ns;
+    if (accel_used_ && filtered) {
+      // Only with the camera still, and the low-passed force settled since it moved: a turn's
+      // lever-arm acceleration, which the magnitude gate does not see across gravity, is not
+      // the bias the turn reveals.
+      if (sample.timestamp_ns - moved_ns_ >= kSettleNs) bias_filter_.add(accel_f_, dt);
+    } else if (accel_used_) {
       const Vec3<S> u_meas = f / n;
       const Vec3<S> u_pred = R_.row(2).transpose();
       const Vec3<S> sigma = u_meas.cross(u_pred);
       if (!levelling_) bias_ -= ki_ * sigma * dt;  // the calibrated bias stands while levelling
       R_ = mul<S>(R_, so3::exp<S>(Vec3<S>((levelling_ ? kp_level_ : kp_) * sigma * dt)));
+    }
+    if (filtered) {
+      bias_filter_.advance(dt);
+      if (bias_filter_.due()) {
+        const S r = levelling_ ? r_level_ : r_vehicle_, k = levelling_ ? kp_level_ : kp_;
+        apply_bias_filter(bias_filter_.update_interval(R_, r, k * k * r));
+      }
     }
     orthonormalize<S>(R_);
   }
@@ -192,6 +229,8 @@ template <typename S> class AttitudeEstimator {
   bool aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
     aid_accepted_ = false;
     if (phase_ != Phase::running || !(to_ns > from_ns) || !finite3<S>(expected_world)) return false;
+    aid_from_ns_ = have_aid_from_ && aid_from_ns_ < from_ns && pending_.valid ? aid_from_ns_ : from_ns;
+    have_aid_from_ = true;
     if (have_comp_ && comp_t_ < to_ns) {  // the compensation record has not reached the window's end
       pending_ = Pending{from_ns, to_ns, expected_world, true};
       return false;
@@ -202,6 +241,47 @@ template <typename S> class AttitudeEstimator {
   bool aid_accepted() const { return aid_accepted_; }
 
  private:
+  // The levelling's end (or the calibration's, without one): the filter learns c = -R b.
+  [[gnu::cold]] void start_bias_filter() {
+    if (!bias_filter_.enabled()) return;
+    // The calibration's mean force: at rest, its noise over the calibration's length.
+    const S T = config_.calibration_s > S(0.1) ? config_.calibration_s : S(0.1);
+    bias_filter_.level(R_, accel_f_.z() - config_.gravity, r_level_ / T);
+  }
+  // The filter's update fed back: the tilt into R (and the gyro-bias integrator, as the
+  // complementary filter's proportional correction feeds it: ki / kp of it), the bias into the
+  // accelerometer's estimate, and both into the low-passed specific force.
+  [[gnu::cold]] void apply_bias_filter(const typename AccelBiasFilter<S>::Correction& c) {
+    const Mat3<S> C = so3::exp<S>(c.tilt);
+    R_ = C * R_;
+    if (!levelling_) bias_ -= (ki_ / kp_) * (R_.transpose() * c.tilt);  // the calibrated bias stands while levelling
+    accel_bias_ += c.bias;
+    const Vec3<S> db = R_ * c.bias;
+    accel_f_ = C * accel_f_ - db;
+    correct_record(C, db);
+    f_prev_ = C * f_prev_ - db;
+  }
+  // The aid's record is in the estimate's world frame, of the force less the bias estimate: a
+  // correction of either applies to the bins a later aid() can still read. Its windows follow
+  // one another, so those are the bins from the last aid()'s start on. Unaided, none: the first
+  // aid after the autopilot's return reads bins at most one bias-filter update old (0.1 s:
+  // corrections of microradians), and the correction's tick stays short.
+  void correct_record(const Mat3<S>& C, const Vec3<S>& db) {
+    comp_prev_ = C * comp_prev_;
+    if (!aided_) return;
+    std::int64_t first = last_bin_ - (kAidBins - 1);
+    if (have_aid_from_) {
+      const std::int64_t k = floor_div(aid_from_ns_, config_.aid_bin_ns);
+      first = k > first ? k : first;
+    }
+    for (std::int64_t k = first; k <= last_bin_; ++k) {
+      AidBin& b = bins_[slot_of(k)];
+      if (b.index != k) continue;
+      b.integral = C * b.integral - (S(1e-9) * hal::nanoseconds<S>(b.covered_ns)) * db;
+      b.comp = C * b.comp;
+    }
+  }
+
   bool apply_aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
     aid_accepted_ = false;
     if (phase_ != Phase::running || levelling_) return false;  // levelling: the accelerometer at rest is better
@@ -233,18 +313,22 @@ template <typename S> class AttitudeEstimator {
     if (!(std::abs(nf - ne) < config_.accel_gate * config_.gravity) || !(ne > S(0.5) * config_.gravity)) return false;
     // R = Exp(delta) R_true makes the measured world vector Exp(delta) times the expected one;
     // sigma = u_meas x u_exp = -delta (its part across u), so R <- Exp(kP sigma T) R shrinks it.
-    const Vec3<S> sigma = Vec3<S>(f / nf).cross(Vec3<S>(expected_world / ne));
     const S T = hal::seconds<S>(to_ns - from_ns);
+    if (bias_filter_.started()) {  // the bias filter corrects the tilt, with the camera still
+      if (to_ns - moved_ns_ < kSettleNs) return false;
+      const typename AccelBiasFilter<S>::Correction c =
+          bias_filter_.update_residual(Vec3<S>(f - expected_world), R_, r_aid_ / T, kp_ * kp_ * r_aid_);
+      apply_bias_filter(c);
+      aid_accepted_ = true;
+      return true;
+    }
+    const Vec3<S> sigma = Vec3<S>(f / nf).cross(Vec3<S>(expected_world / ne));
     bias_ -= ki_ * T * (R_.transpose() * sigma);
     const Mat3<S> C = so3::exp<S>(Vec3<S>(kp_ * T * sigma));
     R_ = C * R_;
     orthonormalize<S>(R_);
     accel_f_ = C * accel_f_;
-    for (AidBin& b : bins_) {  // the record is in the estimate's world frame
-      b.integral = C * b.integral;
-      b.comp = C * b.comp;
-    }
-    comp_prev_ = C * comp_prev_;
+    correct_record(C, Vec3<S>::Zero());
     aid_accepted_ = true;
     return true;
   }
@@ -255,12 +339,27 @@ template <typename S> class AttitudeEstimator {
   bool ready() const { return phase_ == Phase::running; }
   /// In the levelling after the calibration (EstimatorConfig::levelling_s).
   bool levelling() const { return levelling_; }
+  /// What the levelling has left at most (it ends early when the vehicle moves) [s]; 0 when over.
+  S levelling_left() const {
+    if (!levelling_) return S(0);
+    const S left = config_.levelling_s - hal::seconds<S>(last_ns_ - levelling_start_ns_);
+    return left > S(0) ? left : S(0);
+  }
   /// Tool orientation in the world, R_t (eq 100).
   const Mat3<S>& orientation() const { return R_; }
   /// Bias-corrected body rate of the tool, omega_{b_t} in {t} [rad/s].
   const Vec3<S>& rate() const { return rate_; }
   const Vec3<S>& bias() const { return bias_; }
+  /// The accelerometer's bias estimate, in {t} [m/s^2] (zero without EstimatorConfig::accel_bias_sigma).
+  const Vec3<S>& accel_bias() const { return accel_bias_; }
   bool accel_used() const { return accel_used_; }
+  /// The accelerometer bias's least-known direction in {t} when its standard deviation is still
+  /// above `fraction` of the prior's (no pose so far has shown it); false otherwise or without
+  /// the bias filter.
+  [[gnu::cold]] bool bias_unobserved(Vec3<S>& v, S fraction) const {
+    if (!bias_filter_.started()) return false;
+    return bias_filter_.least_known(v) > fraction * fraction * bias_filter_.prior_variance();
+  }
   /// Calibration was restarted because the gyro moved (not at rest) this many times.
   std::uint32_t calibration_restarts() const { return restarts_; }
 
@@ -381,9 +480,12 @@ template <typename S> class AttitudeEstimator {
     accel_norm_fast_ = a.norm();
     phase_ = Phase::running;
     levelling_ = config_.levelling_s > S(0);
+    start_bias_filter();
     levelling_start_ns_ = s.timestamp_ns;
     ripple_sq_ = S(0);
     still_since_ns_ = s.timestamp_ns;
+    moved_ns_ = s.timestamp_ns - kSettleNs;  // at rest: settled
+    rate_f_.setZero();
   }
 
   EstimatorConfig<S> config_{};
@@ -393,6 +495,9 @@ template <typename S> class AttitudeEstimator {
   Phase phase_ = Phase::calibrating;
   Mat3<S> R_ = Mat3<S>::Identity();
   Vec3<S> bias_ = Vec3<S>::Zero(), rate_ = Vec3<S>::Zero();
+  Vec3<S> accel_bias_ = Vec3<S>::Zero();
+  S r_vehicle_ = S(0), r_aid_ = S(0), r_level_ = S(0);
+  AccelBiasFilter<S> bias_filter_{};
   Vec3<S> gyro_sum_ = Vec3<S>::Zero(), accel_sum_ = Vec3<S>::Zero();
   Vec3<S> gyro_min_ = Vec3<S>::Zero(), gyro_max_ = Vec3<S>::Zero();
   Mat3<S> calibration_first_R_ = Mat3<S>::Identity(), calibration_prev_R_ = Mat3<S>::Identity();
@@ -402,12 +507,17 @@ template <typename S> class AttitudeEstimator {
   bool levelling_ = false;
   static constexpr hal::TimeNs kStillNs = 250'000'000;  ///< levelling: the camera still this long before motion is judged
   hal::TimeNs still_since_ns_ = 0;
+  static constexpr hal::TimeNs kSettleNs = 250'000'000;  ///< the bias filter: still this long before a sample counts
+  hal::TimeNs moved_ns_ = 0;
+  Vec3<S> rate_f_ = Vec3<S>::Zero();
   S ripple_sq_ = S(0);  ///< mean square of |a| about its low-passed value while levelling [m^2/s^4]
   bool have_time_ = false;
   bool accel_used_ = false;
   bool aided_ = false, aid_accepted_ = false;
   AidBin bins_[kAidBins] = {};
   std::int64_t last_bin_ = 0;
+  hal::TimeNs aid_from_ns_ = 0;  ///< the last aid()'s window start (with a pending one: the earlier)
+  bool have_aid_from_ = false;
   Vec3<S> f_prev_ = Vec3<S>::Zero();
   bool have_record_ = false;
   Vec3<S> comp_prev_ = Vec3<S>::Zero();

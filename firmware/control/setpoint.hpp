@@ -9,27 +9,6 @@
 
 namespace gimbal::control {
 
-enum class Mode : std::uint8_t {
-  lock = 0,      ///< hold the world orientation captured on entry
-  follow = 1,    ///< follow the vehicle's heading (and optionally pitch) with deadband and time constant
-  fpv = 2,       ///< follow the vehicle's whole attitude (first-person view), smoothed
-  rate = 3,      ///< integrate rate commands: pan about world vertical, tilt and roll about the camera's axes
-  angle = 4,     ///< go to and hold an orientation given in the world or the vehicle frame
-  recenter = 5,  ///< return to the joints' zero pose relative to the vehicle, then lock or follow
-};
-
-inline const char* to_string(Mode m) {
-  switch (m) {
-    case Mode::lock: return "lock";
-    case Mode::follow: return "follow";
-    case Mode::fpv: return "fpv";
-    case Mode::rate: return "rate";
-    case Mode::angle: return "angle";
-    case Mode::recenter: return "recenter";
-  }
-  return "unknown";
-}
-
 enum class AngleFrame : std::uint8_t { world = 0, vehicle = 1 };
 
 /// A user command: a mode and its arguments. Rates [rad/s]: pan about the world vertical,
@@ -87,6 +66,15 @@ template <typename S> class SetpointGenerator {
   void command(const Command<S>& c) {
     pending_ = c;
     has_pending_ = true;
+    has_goal_ = false;
+  }
+  /// As command() with an angle (world frame) goal given as a rotation matrix.
+  void command_goal(const Mat3<S>& goal) {
+    Command<S> c;
+    c.mode = Mode::angle;
+    command(c);
+    pending_goal_ = goal;
+    has_goal_ = true;
   }
 
   /// One tick. R_vehicle: base attitude R_0; w_vehicle: its spatial rate (world);
@@ -167,7 +155,8 @@ template <typename S> class SetpointGenerator {
     follow_heading_ = entry_heading_;
     follow_elevation_ = entry_elevation_;
     if (m == Mode::angle && command_.frame == AngleFrame::world)
-      goal_ = so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz.normalized());
+      goal_ = has_goal_ ? pending_goal_ : so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz.normalized());
+    has_goal_ = false;
   }
 
   // Move x toward target with deadband and time constant; returns the rate of x.
@@ -228,7 +217,8 @@ template <typename S> class SetpointGenerator {
   SetpointConfig<S> config_{};
   S dt_ = S(0.001), rate_hz_ = S(1000);
   Command<S> command_{}, pending_{};
-  bool has_pending_ = false;
+  bool has_pending_ = false, has_goal_ = false;
+  Mat3<S> pending_goal_ = Mat3<S>::Identity();
   Mode mode_ = Mode::lock;
   Reference<S> ref_{};
   Mat3<S> goal_ = Mat3<S>::Identity(), entry_ = Mat3<S>::Identity(), offset_ = Mat3<S>::Identity();

@@ -597,7 +597,8 @@ void Loader::read_controller(Reader& r) {
   c_.recenter_on_start = t->boolean("recenter_on_start", c_.recenter_on_start);
   t->finish("keys of [controller]: rate_law, pose_law, rate_natural_frequency_hz, rate_damping, pose_bandwidth_hz, "
             "torque_limit, angular_accel_feedforward, friction_feedforward, fault_action, auto_recover, recovery_time, "
-            "imu_timeout, joint_timeout, runaway_error_deg, runaway_time, start_mode, recenter_on_start, [estimator], "
+            "imu_timeout, joint_timeout, runaway_error_deg, runaway_time, bias_probe_deg, start_mode, recenter_on_start, "
+            "[estimator], "
             "[setpoint]");
   if (diag_.errors.size() != before) return;
   const std::size_t n = c_.joints.size();

@@ -45,6 +45,7 @@ void read_controller_settings(toml_read::Reader& t, ControllerSettings& s) {
   s.joint_timeout = t.number("joint_timeout", s.joint_timeout, 0, 10, true);
   s.runaway_error_deg = t.number("runaway_error_deg", s.runaway_error_deg, 0, 180, true);
   s.runaway_time = t.number("runaway_time", s.runaway_time, 0, 1e4, true);
+  s.bias_probe_deg = t.number("bias_probe_deg", s.bias_probe_deg, 0, 120);
   if (auto e = t.table("estimator")) {
     s.crossover_hz = e->number("crossover_hz", s.crossover_hz, 0, kHuge, true);
     s.bias_crossover_hz = e->number("bias_crossover_hz", s.bias_crossover_hz, 0, kHuge);
@@ -53,6 +54,11 @@ void read_controller_settings(toml_read::Reader& t, ControllerSettings& s) {
     s.calibration = e->number("calibration", s.calibration, 0, 1e4);
     s.levelling = e->number("levelling", s.levelling, 0, 1e4);
     s.levelling_crossover_hz = e->number("levelling_crossover_hz", s.levelling_crossover_hz, 0, kHuge, true);
+    s.accel_bias_sigma = e->number("accel_bias_sigma", s.accel_bias_sigma, 0, 10);
+    s.accel_bias_walk = e->number("accel_bias_walk", s.accel_bias_walk, 0, 1);
+    s.vehicle_accel_density = e->number("vehicle_accel_density", s.vehicle_accel_density, 0, 100, true);
+    s.autopilot_accel_density = e->number("autopilot_accel_density", s.autopilot_accel_density, 0, 100, true);
+    s.levelling_accel_density = e->number("levelling_accel_density", s.levelling_accel_density, 0, 100, true);
     s.base_accel_filter_hz = e->number("base_accel_filter_hz", s.base_accel_filter_hz, 0, kHuge, true);
     s.base_angular_accel_filter_hz =
         e->number("base_angular_accel_filter_hz", s.base_angular_accel_filter_hz, 0, kHuge, true);

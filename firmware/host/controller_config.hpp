@@ -35,11 +35,16 @@ struct ControllerSettings {
   bool auto_recover = false;
   double recovery_time = 0.5, imu_timeout = 0.005, joint_timeout = 0.005;  ///< [s]
   double runaway_error_deg = 20, runaway_time = 0.3;
+  double bias_probe_deg = 60;
   // [controller.estimator]
   double crossover_hz = kEstimatorDefaults.crossover_hz, bias_crossover_hz = kEstimatorDefaults.bias_crossover_hz,
          accel_gate = kEstimatorDefaults.accel_gate, rate_gate = kEstimatorDefaults.rate_gate,
          calibration = kEstimatorDefaults.calibration_s, levelling = kEstimatorDefaults.levelling_s,
          levelling_crossover_hz = kEstimatorDefaults.levelling_crossover_hz;
+  double accel_bias_sigma = kEstimatorDefaults.accel_bias_sigma, accel_bias_walk = kEstimatorDefaults.accel_bias_walk,
+         vehicle_accel_density = kEstimatorDefaults.vehicle_accel_density,
+         autopilot_accel_density = kEstimatorDefaults.autopilot_accel_density,
+         levelling_accel_density = kEstimatorDefaults.levelling_accel_density;
   double base_accel_filter_hz = kEstimatorDefaults.base_accel_filter_hz,
          base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz;
   double imu_latency = 0;  ///< [s]
@@ -82,6 +87,12 @@ control::ControllerConfig<S, N> to_controller_config(const ControllerSettings& s
   cc.estimator.calibration_s = S(s.calibration);
   cc.estimator.levelling_s = S(s.levelling);
   cc.estimator.levelling_crossover_hz = S(s.levelling_crossover_hz);
+  cc.estimator.accel_bias_sigma = S(s.accel_bias_sigma);
+  cc.estimator.accel_bias_walk = S(s.accel_bias_walk);
+  cc.estimator.vehicle_accel_density = S(s.vehicle_accel_density);
+  cc.estimator.autopilot_accel_density = S(s.autopilot_accel_density);
+  cc.estimator.levelling_accel_density = S(s.levelling_accel_density);
+  cc.bias_probe_angle = S(s.bias_probe_deg * kDeg);
   cc.estimator.base_accel_filter_hz = S(s.base_accel_filter_hz);
   cc.estimator.base_angular_accel_filter_hz = S(s.base_angular_accel_filter_hz);
   cc.estimator.imu_latency_ns = std::int64_t(s.imu_latency * 1e9 + 0.5);

@@ -67,7 +67,7 @@ struct Scenario : host::ControllerSettings {
   int model_line = 0;  ///< where `model` is in the file (0: not from a file), for messages
   std::string tool;
   double duration = 10;  ///< scored run [s]
-  double startup = 5.0;  ///< at rest before the run: calibration, activation, levelling, spin-up [s]
+  double startup = 8.0;  ///< at rest before the run: calibration, activation, levelling, spin-up [s]
   std::uint64_t seed = 1;
   std::array<double, 3> initial_joints_deg{0, 0, 0};  ///< start of the rest-pose search
 

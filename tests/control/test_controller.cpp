@@ -23,6 +23,7 @@ template <typename S> struct Rig {
 
   explicit Rig(ControllerConfig<S, 3> cfg = ControllerConfig<S, 3>{}) {
     cfg.estimator.calibration_s = S(0.1);
+    cfg.bias_probe_angle = S(0);  // the rig's sensors rest: a start-up probe would never arrive
     const char* err = ctl.configure(cfg, test::gimbal_model().template cast<S>());
     EXPECT_EQ(err, nullptr) << err;
     ctl.start();

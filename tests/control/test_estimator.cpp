@@ -176,6 +176,7 @@ TYPED_TEST(EstimatorTest, AccelerometerCorrectsTiltAtTheCrossover) {
   cfg.bias_crossover_hz = S(0);
   cfg.crossover_hz = S(0.5);
   cfg.accel_filter_hz = S(200);  // the vibration filter's lag out of the way: the bare first-order loop
+  cfg.accel_bias_sigma = S(0);   // the complementary filter's own correction (no bias filter)
   est.configure(cfg);
   const Mat3<double> I = Mat3<double>::Identity();
   std::int64_t t = 0;
@@ -345,6 +346,7 @@ TYPED_TEST(EstimatorTest, RotorVibrationDoesNotTiltTheEstimate) {
     cfg.crossover_hz = S(0.5);
     cfg.accel_gate = S(0.5);
     cfg.accel_filter_hz = S(filter_hz);
+    cfg.accel_bias_sigma = S(0);  // the complementary filter's per-sample correction (the bias filter averages)
     est.configure(cfg);
     const Mat3<double> I = Mat3<double>::Identity();
     std::int64_t t = 0;
@@ -382,6 +384,7 @@ TYPED_TEST(EstimatorTest, LevellingSettlesTheAccelerometerBiasAfterTheCameraTurn
     EstimatorConfig<S> cfg;
     cfg.calibration_s = S(0.5);
     cfg.levelling_s = S(levelling_s);
+    cfg.accel_bias_sigma = S(0);  // the complementary filter (BiasFilter* below: with the bias filter)
     est.configure(cfg);
     est.set_aided(aided);
     Mat3<double> R = Mat3<double>::Identity();
@@ -421,6 +424,94 @@ TYPED_TEST(EstimatorTest, LevellingSettlesTheAccelerometerBiasAfterTheCameraTurn
   // 4.8 mrad; 2 s later the estimate is still 3.7 mrad off, and creeping.
   EXPECT_GT(without.at_end, 2.5e-3);
   EXPECT_GT(without.at_end - without.later, 1e-3);
+}
+
+/// A 0.5 s calibration, the levelling's length and the bias filter's prior (0: none).
+template <typename S> EstimatorConfig<S> bias_filter_config(double levelling_s, double sigma) {
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.5);
+  cfg.levelling_s = S(levelling_s);
+  cfg.accel_bias_sigma = S(sigma);
+  return cfg;
+}
+
+// The accelerometer-bias filter at rest (the start-up's levelling): the calibration levels by the
+// biased accelerometer; a 90 deg turn about y (the recenter) shows the bias across y, and a 60 deg
+// turn about x (the probe) the rest. The bias comes out to the filter's noise floor, and with it
+// the true level (the complementary filter stays tilted by the bias's part across gravity).
+TYPED_TEST(EstimatorTest, BiasFilterLearnsTheBiasFromTwoTurnsAndLevelsToTheTruth) {
+  using S = TypeParam;
+  const Vec3<double> b(0.03, -0.02, 0.025);  // accelerometer bias in {t} [m/s^2]
+  const double half_pi = 1.5707963267948966;
+  struct Outcome {
+    double bias_error = 0, tilt = 0;
+    bool unobserved_after_one = false, unobserved_after_two = true;
+    Vec3<double> direction = Vec3<double>::Zero();
+  };
+  auto run = [&](double sigma) {
+    AttitudeEstimator<S> est;
+    est.configure(bias_filter_config<S>(10, sigma));
+    Mat3<double> R = Mat3<double>::Identity();
+    std::int64_t t = 0;
+    auto step = [&](const Vec3<double>& w, int ms) {
+      for (int k = 0; k < ms; ++k) {
+        R = R * so3::exp<double>(Vec3<double>(w * 1e-3));
+        hal::ImuSample<S> smp = sample<S>(R, w, t += kMs);
+        smp.accel += b.cast<S>();
+        est.update(smp);
+      }
+    };
+    while (!est.ready()) step(Vec3<double>::Zero(), 1);
+    Outcome o;
+    step(Vec3<double>::Zero(), 1000);
+    step(Vec3<double>(0, half_pi, 0), 1000);
+    step(Vec3<double>::Zero(), 1500);
+    Vec3<S> v;
+    o.unobserved_after_one = est.bias_unobserved(v, S(0.5));
+    o.direction = v.template cast<double>();
+    step(Vec3<double>(half_pi * 2 / 3, 0, 0), 1000);
+    step(Vec3<double>::Zero(), 1500);
+    o.unobserved_after_two = est.bias_unobserved(v, S(0.5));
+    EXPECT_TRUE(est.levelling());
+    o.bias_error = (est.accel_bias().template cast<double>() - b).norm();
+    o.tilt = tilt_error<S>(est.orientation(), R);
+    return o;
+  };
+  const Outcome kf = run(0.05), cf = run(0);
+  EXPECT_TRUE(kf.unobserved_after_one);
+  EXPECT_GT(std::abs(kf.direction.y()), 0.99) << "the first turn's axis: " << kf.direction.transpose();
+  EXPECT_FALSE(kf.unobserved_after_two);
+  EXPECT_LT(kf.bias_error, pick<S>(2e-3, 1e-3)) << "of |b| = " << b.norm();
+  EXPECT_LT(kf.tilt, pick<S>(2e-4, 1e-4));
+  // Positive control: without the bias filter the estimate levels to the biased accelerometer.
+  EXPECT_GT(cf.tilt, 2e-3);
+}
+
+// In flight, unaided, with the camera held in one pose, the bias and the tilt are one unknown:
+// the vehicle's acceleration (here 0.3 m/s^2 at 0.25 Hz, inside the gates) must not be learned
+// as bias, and tilts the estimate no more than it tilts the complementary filter's.
+TYPED_TEST(EstimatorTest, BiasFilterTakesNoBiasFromTheVehiclesAccelerationInOnePose) {
+  using S = TypeParam;
+  auto run = [](double sigma, Vec3<double>& bias) {
+    AttitudeEstimator<S> est;
+    est.configure(bias_filter_config<S>(0, sigma));
+    const Mat3<double> I = Mat3<double>::Identity();
+    std::int64_t t = 0;
+    while (!est.ready()) est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+    double worst = 0;
+    for (int k = 0; k < 30000; ++k) {
+      const double a = 0.3 * std::sin(2 * 3.14159265358979 * 0.25 * k * 1e-3);
+      est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs, Vec3<double>::Zero(), Vec3<double>(a, -0.5 * a, 0)));
+      worst = std::max(worst, tilt_error<S>(est.orientation(), I));
+    }
+    bias = est.accel_bias().template cast<double>();
+    return worst;
+  };
+  Vec3<double> b_kf, b_cf;
+  const double kf = run(0.05, b_kf), cf = run(0, b_cf);
+  EXPECT_LT(b_kf.norm(), 1e-3) << b_kf.transpose();
+  EXPECT_LT(kf, 1.2 * cf) << kf << " vs " << cf;
+  EXPECT_GT(cf, 1e-3);  // the acceleration does tilt a filter at this crossover
 }
 
 // Levelling ends when the vehicle moves while the camera holds still: rotor vibration (the

@@ -49,6 +49,9 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
       {base_scenario() + "[imu]\nlatency_ms = 4.5\n", "longer than controller.imu_timeout (5 ms)"},
       {base_scenario() + "imu_latency = 0.5\n", "controller.estimator.imu_latency: must be in [0, 0.1]"},
       {base_scenario() + "latency_compensation = 1\n", "controller.estimator.latency_compensation: must be"},
+      {base_scenario() + "accel_bias_sigma = -0.1\n", "controller.estimator.accel_bias_sigma: must be in [0, 10]"},
+      {base_scenario() + "vehicle_accel_density = 0\n", "controller.estimator.vehicle_accel_density: must be in (0"},
+      {base_scenario() + "[controller]\nbias_probe_deg = 200\n", "controller.bias_probe_deg: must be in [0, 120]"},
       {base_scenario() + "[motor]\nviscous = [0.1, 0.2]\n", ""},  // caught at run time (joint count)
   };
   for (std::size_t i = 0; i + 1 < cases.size(); ++i) {
@@ -83,7 +86,7 @@ TEST(Scenario, LevellingIsCutToWhatTheStartupLeaves) {
   const sil::Scenario none = sil::parse_scenario("model = \"" + kModel + "\"\nstartup = 2.55\n", "none.toml");
   EXPECT_EQ(none.levelling, 0.0);
   const sil::Scenario whole = sil::parse_scenario("model = \"" + kModel + "\"\n", "default.toml");
-  EXPECT_EQ(whole.levelling, 2.0);
+  EXPECT_EQ(whole.levelling, 5.0);
 }
 
 sil::RunResult short_run(std::uint64_t seed, bool use_float = false, const std::string& law = "computed_torque") {
@@ -277,6 +280,24 @@ TEST(Runner, ShippedScenariosMeetTheirExpectations) {
       EXPECT_TRUE(r.active_at.has_value()) << f;
     }
   }
+}
+
+// The start-up probe (Controller::probe): after the recenter the accelerometer's bias is unknown
+// along the recenter's axis, and the look-down's 90 deg turn shows it to the bias filter during
+// the score, which re-levels the camera by it (or, without a bias filter, the complementary filter
+// creeps to the turned bias's tilt). The probe shows it at rest before the flight: the look-down
+// and pan hold about three times closer (16 seeds: 0.034 against 0.118 deg peak mean,
+// docs/performance.md).
+TEST(Runner, StartUpProbeShowsTheAccelerometerBiasBeforeTheFlight) {
+  sil::Scenario sc = sil::load_scenario(kSource + "/sim/scenarios/lookdown_pan.toml");
+  const sil::RunResult with = sil::run_scenario(sc, {});
+  sc.bias_probe_deg = 0;
+  const sil::RunResult without = sil::run_scenario(sc, {});
+  static_cast<host::ControllerSettings&>(sc).accel_bias_sigma = 0;  // not the plant IMU's [imu] key
+  const sil::RunResult neither = sil::run_scenario(sc, {});
+  EXPECT_LT(with.error.max, 0.5 * without.error.max) << with.error.max << " vs " << without.error.max;
+  EXPECT_LT(with.error.max, 0.5 * neither.error.max) << with.error.max << " vs " << neither.error.max;
+  EXPECT_LT(with.estimate_error.max, 0.04);
 }
 
 // A 3 ms IMU latency (a CAN IMU's filter and transport): with the latency compensation (the

@@ -114,12 +114,11 @@ Runtime::Runtime(hal::CanBus& bus, hal::Clock& clock, const host::CanConfig& con
   }
   control::ControllerConfig<Scalar, kJoints> cc = host::to_controller_config<kJoints>(config.controller, config.control_rate_hz);
   cc.recenter_on_start = config.recenter_on_start;
+  cc.start_mode = mode_of(config.start_mode);  // the controller enters it after the recenter (and probe)
   if (const char* bad = controller_.configure(cc, model)) {
     error_ = config.file + ": [controller]: " + bad;
     return;
   }
-  start_mode_ = mode_of(config.start_mode);
-  recenter_on_start_ = config.recenter_on_start;
 }
 
 void Runtime::start() {
@@ -221,15 +220,6 @@ void Runtime::tick() {
     }
     last_state_ = out.state;
     last_reason_ = out.reason;
-  }
-  if (out.state == hal::Lifecycle::active && !start_mode_sent_) {
-    start_mode_sent_ = true;
-    if (start_mode_ != control::Mode::lock) {
-      control::Command<Scalar> c;
-      c.mode = recenter_on_start_ ? control::Mode::recenter : start_mode_;
-      c.after_recenter = start_mode_;
-      controller_.command(c);
-    }
   }
 }
 

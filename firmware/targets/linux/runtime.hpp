@@ -121,9 +121,6 @@ class Runtime {
   Controller controller_{};
   std::unique_ptr<Loop> loop_;
   std::string error_;
-  control::Mode start_mode_ = control::Mode::lock;
-  bool recenter_on_start_ = true;
-  bool start_mode_sent_ = false;
 
   std::uint64_t ticks_ = 0;
   Histogram latency_{};
