@@ -241,7 +241,8 @@ template <typename S> class AttitudeEstimator {
   bool aid_accepted() const { return aid_accepted_; }
 
  private:
-  // The levelling's end (or the calibration's, without one): the filter learns c = -R b.
+  // The calibration's end: the estimate is levelled by the biased accelerometer, so the filter
+  // starts knowing c = -R b.
   [[gnu::cold]] void start_bias_filter() {
     if (!bias_filter_.enabled()) return;
     // The calibration's mean force: at rest, its noise over the calibration's length.
@@ -254,6 +255,7 @@ template <typename S> class AttitudeEstimator {
   [[gnu::cold]] void apply_bias_filter(const typename AccelBiasFilter<S>::Correction& c) {
     const Mat3<S> C = so3::exp<S>(c.tilt);
     R_ = C * R_;
+    orthonormalize<S>(R_);
     if (!levelling_) bias_ -= (ki_ / kp_) * (R_.transpose() * c.tilt);  // the calibrated bias stands while levelling
     accel_bias_ += c.bias;
     const Vec3<S> db = R_ * c.bias;
