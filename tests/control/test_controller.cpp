@@ -260,6 +260,22 @@ TYPED_TEST(ControllerTest, RejectsNonFiniteCommands) {
   EXPECT_EQ(rig.tick().mode, Mode::lock);
 }
 
+// The start mode is the controller's: entered after the start's recenter (the runtime used to
+// send it as a command, which would have ended the bias probe), or at once without a recenter.
+TYPED_TEST(ControllerTest, EntersTheStartModeAfterTheRecenter) {
+  using S = TypeParam;
+  for (const bool recenter : {true, false}) {
+    ControllerConfig<S, 3> cfg;
+    cfg.start_mode = Mode::follow;
+    cfg.recenter_on_start = recenter;
+    Rig<S> rig(cfg);
+    rig.run_until_active();
+    Mode m = rig.tick().mode;
+    for (int k = 0; k < 200 && m != Mode::follow; ++k) m = rig.tick().mode;  // the rig rests at the zero pose
+    EXPECT_EQ(m, Mode::follow) << "recenter " << recenter;
+  }
+}
+
 // Thousands of ticks of hostile inputs: NaN, inf, huge, stale and future timestamps, invalid
 // flags, faults, random commands. The torque is always finite and within the limits.
 TYPED_TEST(ControllerTest, NoInputMakesANanTorque) {
