@@ -12,9 +12,10 @@ namespace gimbal::control {
 ///       and the error dg of the configured |g| (a nuisance state, never fed back);
 ///   v   the vehicle's acceleration, taken as white of density r [m^2/s^3].
 /// While the camera keeps its pose only c + R b is seen; when it turns against gravity, R changes
-/// and the two separate, and the filter, which knows since the levelling that c = -R b, takes the
-/// new residual for bias rather than for a tilt. The state's mean is fed back after every update
-/// (error state): the tilt into R, the bias into b_hat; only dg is kept.
+/// and the two separate, and the filter, which knows since the calibration that c = -R b, takes
+/// the new residual for bias rather than for a tilt. The state's mean is fed back after every
+/// update (error state): the tilt into R, the bias into b_hat (both the estimator's); only dg is
+/// kept here.
 /// Process noise: the tilt's is q_tilt = (2 pi f_c)^2 r (r: the measurement's noise density), so
 /// that while the camera keeps its pose the filter corrects the tilt at the complementary filter's
 /// crossover f_c; the bias (and dg) walk at q_bias.
@@ -39,7 +40,6 @@ template <typename S> class AccelBiasFilter {
     for (auto& row : P_)
       for (S& x : row) x = S(0);
     dg_ = S(0);
-    b_.setZero();
     started_ = false;
     restart_interval();
   }
@@ -133,10 +133,6 @@ template <typename S> class AccelBiasFilter {
   }
   /// The bias's prior variance per axis [m^2/s^4].
   S prior_variance() const { return sigma_sq_; }
-  /// One element of the filter's covariance: c (m/s^2, world) then the bias error (m/s^2, {t}).
-  S covariance(int i, int j) const { return P_[i][j]; }
-  /// The sum of the corrections given to the bias [m/s^2].
-  const Vec3<S>& bias() const { return b_; }
 
   static constexpr double kIntervalS = 0.1;  ///< between updates [s]
 
@@ -210,7 +206,6 @@ template <typename S> class AccelBiasFilter {
     out.tilt = Vec3<S>(dx[1] / g_, -dx[0] / g_, S(0));
     out.bias = Vec3<S>(dx[3], dx[4], dx[5]);
     dg_ += dx[2];
-    b_ += out.bias;
     return out;
   }
   static Mat3<S> inverse_3x3(const Mat3<S>& A) {  // by cofactors (A is well conditioned: var I added)
@@ -235,7 +230,7 @@ template <typename S> class AccelBiasFilter {
   }
 
   S P_[6][6] = {};
-  Vec3<S> f_sum_ = Vec3<S>::Zero(), b_ = Vec3<S>::Zero();
+  Vec3<S> f_sum_ = Vec3<S>::Zero();
   S covered_ = S(0), elapsed_ = S(0);
   S sigma_sq_ = S(0), q_bias_ = S(0), g_ = S(9.81), dg_ = S(0);
   bool started_ = false;

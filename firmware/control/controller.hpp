@@ -270,10 +270,7 @@ template <typename S, int N> class Controller {
   void activate(const Mat3<S>& R0) {
     setpoint_.reset(estimator_.orientation(), R0);
     if (!activated_once_ && config_.recenter_on_start) {
-      Command<S> c;
-      c.mode = Mode::recenter;
-      c.after_recenter = config_.start_mode;
-      setpoint_.command(c);
+      recenter_to_start_mode();
       probe_ = config_.bias_probe_angle > S(0) ? Probe::home : Probe::off;
       probe_since_ = -1;
     } else if (!activated_once_ && config_.start_mode != Mode::lock) {
@@ -290,6 +287,14 @@ template <typename S, int N> class Controller {
     state_ = hal::Lifecycle::active;
   }
 
+  /// The start's recenter (and the probe's return): to the zero pose, then start_mode.
+  void recenter_to_start_mode() {
+    Command<S> c;
+    c.mode = Mode::recenter;
+    c.after_recenter = config_.start_mode;
+    setpoint_.command(c);
+  }
+
   /// The start-up probe (docs/tuning.md, "Accelerometer bias"): the start's recenter turns the
   /// camera about one axis, which shows the accelerometer's bias across that axis only. While the
   /// vehicle still sits levelling, one joint turns the camera by bias_probe_angle about a second
@@ -300,9 +305,6 @@ template <typename S, int N> class Controller {
   [[gnu::cold]] void probe(hal::TimeNs now) {
     const bool levelling = estimator_.levelling();
     const Mode m = setpoint_.mode();
-    const bool at_goal = so3::log<S>(Mat3<S>(setpoint_.goal() * setpoint_.reference().R.transpose())).norm() <
-                             config_.setpoint.recenter_tolerance &&
-                         setpoint_.reference().rate.norm() < S(0.05);
     switch (probe_) {
       case Probe::off: break;
       case Probe::home:
@@ -320,12 +322,13 @@ template <typename S, int N> class Controller {
         }
         break;
       case Probe::away:
-        if (at_goal && probe_since_ < 0) probe_since_ = now;
+        if (probe_since_ < 0 &&
+            so3::log<S>(Mat3<S>(setpoint_.goal() * setpoint_.reference().R.transpose())).norm() <
+                config_.setpoint.recenter_tolerance &&
+            setpoint_.reference().rate.norm() < S(0.05))
+          probe_since_ = now;  // at the probe's pose
         if (!levelling || (probe_since_ >= 0 && now - probe_since_ >= kProbeHoldNs)) {
-          Command<S> c;
-          c.mode = Mode::recenter;
-          c.after_recenter = config_.start_mode;
-          setpoint_.command(c);
+          recenter_to_start_mode();
           probe_ = Probe::back;
         }
         break;

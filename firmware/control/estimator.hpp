@@ -153,9 +153,11 @@ template <typename S> class AttitudeEstimator {
     // (aided, aid() feeds it), at the same crossovers while the camera keeps its pose.
     const bool filtered = bias_filter_.started() && (levelling_ || !aided_);
     if (bias_filter_.started() && !filtered) bias_filter_.advance(dt);  // time passes for aid()
-    // The rate low-passed as the force is (vibration is not a turn).
-    rate_f_ += (af_ * dt / (S(1) + af_ * dt)) * (w - rate_f_);
-    if (!(rate_f_.norm() < S(0.1) * config_.rate_gate)) moved_ns_ = sample.timestamp_ns;
+    // The bias filter's stillness: the rate low-passed as the force is (vibration is not a turn).
+    if (bias_filter_.started()) {
+      rate_f_ += (af_ * dt / (S(1) + af_ * dt)) * (w - rate_f_);
+      if (!(rate_f_.norm() < S(0.1) * config_.rate_gate)) moved_ns_ = sample.timestamp_ns;
+    }
     if (accel_used_ && filtered) {
       // Only with the camera still, and the low-passed force settled since it moved: a turn's
       // lever-arm acceleration, which the magnitude gate does not see across gravity, is not
