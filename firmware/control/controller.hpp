@@ -65,6 +65,7 @@ template <typename S, int N> class Controller {
     supervisor_.configure(config.supervisor, model_);
     dt_ = S(1) / config.rate_hz;
     home_tool_ = forward_kinematics<S, N>(model_, data_, VecN<S, N>::Zero()).R;  // R_{0t}(0)
+    setpoint_.set_home(home_tool_);
     state_ = hal::Lifecycle::inactive;
     reason_ = FaultReason::none;
     activated_once_ = false;
@@ -245,6 +246,8 @@ template <typename S, int N> class Controller {
   const BaseEstimator<S, N>& base_estimator() const { return base_; }
   const RateController<S, N>& rate_controller() const { return rate_; }
   const SetpointGenerator<S>& setpoint() const { return setpoint_; }
+  /// H = R_{0t}(0): the camera frame of the commands and reports is R_t H^T (Command).
+  const Mat3<S>& home_orientation() const { return home_tool_; }
   const Model<S, N>& model() const { return model_; }
   const ControllerConfig<S, N>& config() const { return config_; }
 

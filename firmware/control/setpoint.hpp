@@ -12,7 +12,11 @@ namespace gimbal::control {
 enum class AngleFrame : std::uint8_t { world = 0, vehicle = 1 };
 
 /// A user command: a mode and its arguments. Rates [rad/s]: pan about the world vertical,
-/// tilt about the camera's y axis, roll about the camera's x (optical) axis.
+/// tilt about the camera's y axis, roll about the camera's x (optical) axis. The camera's axes
+/// and the angle mode's orientations are those of the camera frame, the tool frame turned so
+/// that at zero joint angles it has the base's axes (x forward, y left, z up: REP 103):
+/// SetpointGenerator::set_home. With a tool frame that has them already (sim/models/), the two
+/// are one.
 template <typename S> struct Command {
   Mode mode = Mode::lock;
   S pan_rate = S(0), tilt_rate = S(0), roll_rate = S(0);
@@ -52,6 +56,10 @@ template <typename S> class SetpointGenerator {
     dt_ = S(1) / rate_hz;
     rate_hz_ = rate_hz;
   }
+
+  /// H = R_{0t}(0), the tool's orientation in the base frame at zero joint angles. The camera
+  /// frame of the commands is R_t H^T: an angle goal Q (world) is the tool orientation Q H.
+  void set_home(const Mat3<S>& H) { home_ = H; }
 
   /// Start from the current tool orientation at rest (on activation).
   void reset(const Mat3<S>& R_tool, const Mat3<S>& R_vehicle) {
@@ -102,7 +110,7 @@ template <typename S> class SetpointGenerator {
         break;
       case Mode::rate: {
         const Vec3<S> w = S(command_.pan_rate) * Vec3<S>::UnitZ() +
-                          goal_ * Vec3<S>(command_.roll_rate, command_.tilt_rate, S(0));
+                          mul_by_transpose<S>(goal_, home_) * Vec3<S>(command_.roll_rate, command_.tilt_rate, S(0));
         goal_ = so3::exp<S>(Vec3<S>(w * dt_)) * goal_;
         orthonormalize<S>(goal_);
         goal_rate = w;
@@ -110,7 +118,7 @@ template <typename S> class SetpointGenerator {
       }
       case Mode::angle:
         if (command_.frame == AngleFrame::vehicle) {
-          goal_ = R_vehicle * so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz);
+          goal_ = R_vehicle * mul<S>(so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz), home_);
           goal_rate = w_vehicle_world;
         }
         break;
@@ -155,7 +163,7 @@ template <typename S> class SetpointGenerator {
     follow_heading_ = entry_heading_;
     follow_elevation_ = entry_elevation_;
     if (m == Mode::angle && command_.frame == AngleFrame::world)
-      goal_ = has_goal_ ? pending_goal_ : so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz.normalized());
+      goal_ = has_goal_ ? pending_goal_ : mul<S>(so3::from_quaternion_wxyz<S>(command_.quaternion_wxyz.normalized()), home_);
     has_goal_ = false;
   }
 
@@ -221,6 +229,7 @@ template <typename S> class SetpointGenerator {
   Mat3<S> pending_goal_ = Mat3<S>::Identity();
   Mode mode_ = Mode::lock;
   Reference<S> ref_{};
+  Mat3<S> home_ = Mat3<S>::Identity();  // H, set_home
   Mat3<S> goal_ = Mat3<S>::Identity(), entry_ = Mat3<S>::Identity(), offset_ = Mat3<S>::Identity();
   S entry_heading_ = S(0), entry_elevation_ = S(0), follow_heading_ = S(0), follow_elevation_ = S(0);
 };

@@ -26,7 +26,7 @@
 namespace gimbal::cli {
 namespace {
 
-const char* axis_name(int a) { return a == 0 ? "roll  (tool x)" : a == 1 ? "pitch (tool y)" : "yaw   (tool z)"; }
+const char* axis_name(int a) { return a == 0 ? "roll  (camera x)" : a == 1 ? "pitch (camera y)" : "yaw   (camera z)"; }
 
 // The plant steps finer than plant_hz when the model's friction or end stops need it.
 std::string stepped_note(const sil::RunResult& r, const sil::Scenario& sc) {

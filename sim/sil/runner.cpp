@@ -362,6 +362,7 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   }
   control::ControlLoop<S, N> loop(*ctl, plant->clock(), *imu_source, *drives, autopilot.get());
   ctl->start();
+  const Mat3<double> H = ctl->home_orientation().template cast<double>();  // the camera frame's
 
   std::vector<CommandSpec> commands = sc.commands;
   std::stable_sort(commands.begin(), commands.end(), [](const CommandSpec& a, const CommandSpec& b) { return a.at < b.at; });
@@ -456,7 +457,8 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
       aligned = true;
     }
     const Mat3<double> Rd = C * out.desired.template cast<double>();
-    const Vec3<double> e = so3::log<double>(Mat3<double>(Rt.transpose() * Rd)) / kDeg;
+    // In the camera frame's axes (roll x forward, pitch y left, yaw z up at home: Command).
+    const Vec3<double> e = H * so3::log<double>(Mat3<double>(Rt.transpose() * Rd)) / kDeg;
     const double est_e = so3::log<double>(Mat3<double>(Rt.transpose() * C * out.tool_estimate.template cast<double>())).norm() / kDeg;
     if (k >= start_tick) {
       if (can) {

@@ -250,6 +250,53 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
 }
 #endif
 
+// The commands' camera frame is the tool frame turned to the base's axes at home (Command), so
+// a tool frame with other axes changes nothing: the shipped model with a massless link in the
+// camera's optical convention (z forward, x right, y down) as the tool, and exact sensors (with
+// them the two runs differ only by round-off), makes the same run through world and vehicle
+// angle commands, a rate command and a recenter. Without the camera frame, the angle goals were
+// taken as the optical frame's orientation: the first one was 90 deg off and faulted (runaway).
+// The start-up probe is off: with exact sensors its turn's direction is a tie either way.
+TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
+  std::ifstream in(kModel);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string urdf = text.str();
+  ASSERT_NE(urdf.find("</robot>"), std::string::npos);
+  urdf.replace(urdf.find("</robot>"), 8,
+               "<joint name=\"optical_joint\" type=\"fixed\"><parent link=\"camera_link\"/>"
+               "<child link=\"camera_optical\"/><origin xyz=\"0 0 0\" rpy=\"-1.5707963267948966 0 "
+               "-1.5707963267948966\"/></joint><link name=\"camera_optical\"/></robot>");
+  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_optical_test.urdf").string();
+  std::ofstream(path) << urdf;
+  const std::string rest =
+      "duration = 8.0\nstartup = 6.0\nseed = 5\n[controller]\nbias_probe_deg = 0\n[mismatch]\ninertia = 0.0\n"
+      "[imu]\ngyro_noise_density_dps = 0\ngyro_bias_sigma_dps = 0\naccel_noise_density_ug = 0\naccel_bias_sigma = 0\n"
+      "quantise = false\n[encoder]\ncounts_per_rev = 0\n"
+      "[[command]]\nat = 0.5\nmode = \"angle\"\nattitude_deg = [5, 30, 20]\n"
+      "[[command]]\nat = 2.5\nmode = \"angle\"\nframe = \"vehicle\"\nattitude_deg = [-5, 10, -30]\n"
+      "[[command]]\nat = 4.5\nmode = \"rate\"\npan_dps = 20\ntilt_dps = -10\nroll_dps = 5\n"
+      "[[command]]\nat = 5.5\nmode = \"rate\"\n[[command]]\nat = 6.5\nmode = \"recenter\"\n";
+  const sil::RunResult a = sil::run_scenario(sil::parse_scenario("model = \"" + kModel + "\"\n" + rest, "a.toml"), {});
+  const sil::RunResult b = sil::run_scenario(
+      sil::parse_scenario("model = \"" + path + "\"\ntool = \"camera_optical\"\n" + rest, "b.toml"), {});
+  std::filesystem::remove(path);
+  ASSERT_EQ(a.final_state, "active") << a.final_reason;
+  ASSERT_EQ(b.final_state, "active") << b.final_reason;
+  EXPECT_LT(a.error.max, 0.05) << "deg";  // the run itself is sound
+  const double tol = 1e-5;                // deg; the two runs are 1e-7 apart
+  EXPECT_NEAR(b.error.max, a.error.max, tol);
+  EXPECT_NEAR(b.error.rms, a.error.rms, tol);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(b.axis[i].max, a.axis[i].max, tol) << "axis " << i;  // camera axes
+  ASSERT_EQ(a.settling.size(), b.settling.size());
+  for (std::size_t i = 0; i < a.settling.size(); ++i) {
+    EXPECT_EQ(a.settling[i].time.has_value(), b.settling[i].time.has_value()) << "command " << i;
+    if (a.settling[i].time && b.settling[i].time) {
+      EXPECT_NEAR(*b.settling[i].time, *a.settling[i].time, 2e-3) << "command " << i;
+    }
+  }
+}
+
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(kSource + "/sim/scenarios"))

@@ -199,8 +199,10 @@ void Runtime::tick() {
   ++ticks_;
 
   // What we publish: camera_gimbal.Status with the camera's orientation in the vehicle frame
-  // (R_0^T R_t, both estimated), NodeStatus health and mode from the lifecycle.
-  const Mat3<Scalar> body_to_camera = controller_.base_estimator().motion().pose.R.transpose() * out.tool_estimate;
+  // (R_0^T R_t H^T, both estimated; the commands' camera frame), NodeStatus health and mode
+  // from the lifecycle.
+  const Mat3<Scalar> body_to_camera = controller_.base_estimator().motion().pose.R.transpose() *
+                                      mul_by_transpose<Scalar>(out.tool_estimate, controller_.home_orientation());
   backend_->commands().set_status(protocols::dronecan::GimbalMode::orientation_body_frame,
                                   so3::to_quaternion_wxyz<Scalar>(body_to_camera));
   switch (out.state) {
