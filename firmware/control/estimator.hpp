@@ -183,13 +183,17 @@ template <typename S> class AttitudeEstimator {
   /// Turns the estimate about the world vertical by fraction k (1: at once) of the heading
   /// difference to R_ref_tool (the tool's orientation implied by the autopilot's attitude and
   /// the joints), leaving tilt untouched: the estimator's world frame becomes the autopilot's.
+  /// The difference is the turn about the vertical nearest E = R_ref R^T (world frame): exact
+  /// for a pure heading error, and blind to a tilt error to first order, whichever way the
+  /// camera points (the headings of one tool axis took a tilt error about that axis's horizontal
+  /// direction for heading, times the tangent of its elevation: a camera pitched 60 deg down
+  /// read 0.1 deg of tilt as 0.17 deg of heading).
   void align_heading(const Mat3<S>& R_ref_tool, S k) {
-    const S pi = S(3.14159265358979323846), two_pi = S(6.283185307179586);
-    S d = heading_of(R_ref_tool) - heading_of(R_);
-    while (d > pi) d -= two_pi;
-    while (d < -pi) d += two_pi;
-    R_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * R_;
-    accel_f_ = so3::exp<S>(Vec3<S>(S(0), S(0), k * d)) * accel_f_;  // the filter state is in the world frame
+    const Mat3<S> E = mul_by_transpose<S>(R_ref_tool, R_);
+    const S d = std::atan2(E(1, 0) - E(0, 1), E(0, 0) + E(1, 1));
+    const Mat3<S> Rz = so3::exp<S>(Vec3<S>(S(0), S(0), k * d));
+    R_ = mul<S>(Rz, R_);
+    accel_f_ = Rz * accel_f_;  // the filter state is in the world frame
   }
 
   /// Aiding by the autopilot's acceleration (docs/tuning.md, "Estimator"). While on, the per-sample
@@ -366,16 +370,6 @@ template <typename S> class AttitudeEstimator {
   }
   /// Calibration was restarted because the gyro moved (not at rest) this many times.
   std::uint32_t calibration_restarts() const { return restarts_; }
-
-  /// Heading of a frame: the angle about the world z of its x axis projected on the
-  /// horizontal plane; when x is within 60 deg of vertical (a camera looking down), of its
-  /// z axis instead. Used only for heading alignment, never inside the attitude loop.
-  static S heading_of(const Mat3<S>& R) {
-    const Vec3<S> x = R.col(0);
-    if (x.x() * x.x() + x.y() * x.y() > S(0.25)) return std::atan2(x.y(), x.x());
-    const Vec3<S> z = R.col(2);  // x near vertical: use the frame's z (pointing forward-ish)
-    return std::atan2(z.y(), z.x());
-  }
 
  private:
   static constexpr int kAidBins = 128;  ///< history of the world-frame specific force for aid()

@@ -537,6 +537,33 @@ TYPED_TEST(EstimatorTest, LevellingEndsWhenTheVehicleMoves) {
   }
 }
 
+// The autopilot's heading is taken as the turn about the vertical nearest the world-frame
+// difference E = R_ref R^T: with the camera pitched 60 deg down and the reference 0.3 rad of
+// heading and 2 mrad of tilt away, the estimate turns by the 0.3 rad only. (The headings of the
+// tool's x axis, as before, read the tilt about that axis's horizontal direction as heading,
+// times tan 60 deg: 3.5 mrad off.)
+TYPED_TEST(EstimatorTest, HeadingAlignmentTakesNoTiltForHeading) {
+  using S = TypeParam;
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.2);
+  est.configure(cfg);
+  const Mat3<double> pitched = Eigen::AngleAxisd(60 * 3.14159265358979 / 180, Vec3<double>::UnitY()).toRotationMatrix();
+  std::int64_t t = 0;
+  while (!est.ready()) est.update(sample<S>(pitched, Vec3<double>::Zero(), t += kMs));
+  const Mat3<double> R0 = est.orientation().template cast<double>();
+  for (const double tilt_axis : {0.0, 0.7, 1.9}) {  // the tilt's horizontal axis, its angle from x
+    AttitudeEstimator<S> e = est;
+    const double eps = 0.3, delta = 0.002;
+    const Mat3<double> ref = Eigen::AngleAxisd(eps, Vec3<double>::UnitZ()).toRotationMatrix() *
+                             Eigen::AngleAxisd(delta, Vec3<double>(std::cos(tilt_axis), std::sin(tilt_axis), 0)).toRotationMatrix() * R0;
+    e.align_heading(ref.cast<S>(), S(1));
+    const Vec3<double> turn = so3::log<double>(Mat3<double>(e.orientation().template cast<double>() * R0.transpose()));
+    EXPECT_NEAR(turn.z(), eps, pick<S>(2e-6, 1e-9)) << "tilt axis " << tilt_axis;
+    EXPECT_LT(turn.head<2>().norm(), pick<S>(2e-6, 1e-9)) << "the tilt is left alone";
+  }
+}
+
 TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {
   using S = TypeParam;
   AttitudeEstimator<S> est;
