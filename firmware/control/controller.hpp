@@ -211,7 +211,7 @@ template <typename S, int N> class Controller {
       if (probe_ != Probe::off) probe(in.now_ns);
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
-      const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_);
+      const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_);
       if (!ro.torque.allFinite()) {
         enter_fault(FaultReason::non_finite_output, in.now_ns);
       } else {

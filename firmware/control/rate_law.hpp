@@ -11,12 +11,34 @@
 
 namespace gimbal::control {
 
+/// The damping's joint weights near a singularity: 1 + |dH/dq_i| for a joint with limits, H =
+/// sum (u - l)^2 / (4 (u - q)(q - l)) (Chan and Dubey's joint-limit gradient: 1 mid-range,
+/// growing without bound at a limit), 0.1 for a joint without (a continuous yaw). A yaw-pitch-roll
+/// gimbal looking straight down pans with its yaw, not half with a roll that runs into its stop.
+template <typename S, int N> inline VecN<S, N> joint_limit_weights(const Model<S, N>& model, const VecN<S, N>& q) {
+  VecN<S, N> w;
+  for (int i = 0; i < N; ++i) {
+    const S l = model.lower(i), u = model.upper(i);
+    if (!(u - l < S(1e9))) {  // no limits
+      w(i) = S(0.1);
+      continue;
+    }
+    const S r = u - l, eps = S(1e-3) * r;
+    const S du = u - q(i) > eps ? u - q(i) : eps, dl = q(i) - l > eps ? q(i) - l : eps;
+    w(i) = S(1) + r * r * std::abs(S(2) * q(i) - u - l) / (S(4) * du * du * dl * dl);
+  }
+  return w;
+}
+
 /// Damped (singularity-robust) inverse of J_omega (3 x N), Nakamura-Hanafusa damping:
 /// J# = J^T (J J^T + lambda^2 I)^-1 = (J^T J + lambda^2 I)^-1 J^T, lambda^2 = lambda_max^2 (1 - w / w0)^2
 /// when the manipulability w = sqrt(det) falls below w0, else 0 (the exact inverse for N = 3).
-/// Returns w.
+/// Given the model and q (N <= 3), damped as (J^T J + lambda^2 W)^-1 J^T with the joint weights W
+/// of joint_limit_weights: near the singularity, where two axes turn the camera alike, the
+/// lighter joint takes the turn. Returns w.
 template <typename S, int N>
-inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out) {
+inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out,
+                        const Model<S, N>* limits = nullptr, const VecN<S, N>* q = nullptr) {
   if constexpr (N <= 3) {
     S w;
     if constexpr (N == 3) {
@@ -40,8 +62,24 @@ inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<
       w = std::sqrt(det > S(0) ? det : S(0));
     }
     const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
-    A.diagonal().array() += l * l;
-    out = A.inverse() * J.transpose();
+    if (limits != nullptr && q != nullptr && l > S(0)) {
+      A.diagonal() += (l * l) * joint_limit_weights<S, N>(*limits, *q);
+    } else {
+      A.diagonal().array() += l * l;
+    }
+    if constexpr (N == 3) {
+      // A is symmetric: the rows of A^-1 are its columns' cross products over det A (as above).
+      const Vec3<S> a0 = A.col(0), a1 = A.col(1), a2 = A.col(2);
+      const Vec3<S> r0 = cross<S>(a1, a2), r1 = cross<S>(a2, a0), r2 = cross<S>(a0, a1);
+      const S inv = S(1) / a0.dot(r0);
+      Mat3<S> Ai;
+      Ai.row(0) = (inv * r0).transpose();
+      Ai.row(1) = (inv * r1).transpose();
+      Ai.row(2) = (inv * r2).transpose();
+      out = mul_by_transpose<S>(Ai, J);
+    } else {
+      out = A.inverse() * J.transpose();
+    }
     return w;
   } else {
     const Mat3<S> A = J * J.transpose();
@@ -100,10 +138,11 @@ template <typename S, int N> class RateController {
   /// estimated tool body rate.
   const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
                                   const VecN<S, N>& qd, const Vec3<S>& w_c,
-                                  const Vec3<S>& w_c_dot, const Vec3<S>& w_t) {
+                                  const Vec3<S>& w_c_dot, const Vec3<S>& w_t, const VecN<S, N>* q = nullptr) {
     const Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
     Eigen::Matrix<S, N, 3> Jinv;
-    out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv);
+    out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv, &model, q);
+    const bool damped = out_.manipulability < w0_;  // near a singularity (correction 6)
     const Vec3<S> e = w_c - w_t;  // eq 110
     out_.rate_error = e;
     if (law_ == RateLaw::computed_torque) {
@@ -114,7 +153,9 @@ template <typename S, int N> class RateController {
       // (base_rate_in_tool_derivative, with the J_omega qd just computed.)
       const Vec3<S> w0_t = base_rate_in_tool<S, N>(data, w0);
       const Vec3<S> base_term = cross<S>(w0_t, j_qd) + mul_transpose<S>(data.tool.R, w0d);
-      Vec3<S> integral = integral_ + e * dt_;
+      // Near a singularity the integral takes only the reachable part of the error, J J# e:
+      // the rest no joint motion can remove, and its integral would wind up.
+      Vec3<S> integral = integral_ + (damped ? Vec3<S>(J * (Jinv * e)) : e) * dt_;
       Vec3<S> ki_int = gains_.ki * integral;
       const S n = ki_int.norm();
       if (n > max_integral_) {
@@ -126,7 +167,9 @@ template <typename S, int N> class RateController {
       // qdd = J^-1 (w_t-dot - J-dot qd - d/dt(R_0t^T w_0)) (eq 104 solved), then
       // tau = M qdd + c + g = h~ + M~ w_t-dot (eq 107-109) in one RNEA pass.
       VecN<S, N> qdd = Jinv * (nu - jd_qd - base_term);
-      if constexpr (N > 3) qdd -= null_damping_ * (qd - Jinv * (J * qd));
+      // Joint rates that turn the camera not at all (N > 3, or two axes aligned near a
+      // singularity) would drift, free, into a joint's stop: damped.
+      if (N > 3 || damped) qdd -= null_damping_ * (qd - Jinv * (J * qd));
       out_.qdd = qdd;
       // Without the model's friction at the measured rates (rnea() adds it, sign(qd) included: at
       // rest that is a bang-bang Coulomb term that kept the camera in a 20 Hz, 0.01 deg limit

@@ -228,6 +228,46 @@ TYPED_TEST(RateLawTest, DampedInverseIsContinuousAtTheThreshold) {
   }
 }
 
+// A yaw-pitch-roll gimbal looking straight down: the yaw (z) and the roll (-z) axes are one, and
+// the pan about the vertical can go to either. The weighted damping gives it to the joints in
+// the inverse ratio of their weights: a continuous yaw (0.1) takes ten elevenths, a roll at mid
+// range (1) the rest; the weights grow without bound toward a limit (Chan and Dubey's gradient).
+// Unweighted, the least-norm split turned the roll at half the pan rate into its stop.
+TYPED_TEST(RateLawTest, NearASingularityTheLighterJointTakesTheTurn) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  if constexpr (N == 3) {
+    Model<S, N> m;
+    m.lower = VecN<S, N>(-std::numeric_limits<S>::infinity(), S(-0.8), S(-0.8));
+    m.upper = VecN<S, N>(std::numeric_limits<S>::infinity(), S(2.1), S(0.8));
+    const VecN<S, N> mid(S(0.3), S(0.65), S(0));
+    const VecN<S, N> w = joint_limit_weights<S, N>(m, mid);
+    EXPECT_EQ(w(0), S(0.1));
+    EXPECT_NEAR(double(w(1)), 1.0, 1e-6);  // mid-range
+    EXPECT_NEAR(double(w(2)), 1.0, 1e-6);
+    // Toward the limit: 1 + r^2 |2q - u - l| / (4 (u - q)^2 (q - l)^2) at q = 0.6 of a +-0.8 range.
+    const VecN<S, N> near(S(0), S(0.65), S(0.6));
+    const S w_near = joint_limit_weights<S, N>(m, near)(2);
+    EXPECT_NEAR(double(w_near), 1 + 2.56 * 1.2 / (4 * 0.04 * 1.96), 1e-4);
+    const VecN<S, N> at_stop(S(0), S(0), S(0.79));
+    const S w_stop = joint_limit_weights<S, N>(m, at_stop)(2);
+    EXPECT_GT(w_stop, S(1000));
+    Mat3N<S, N> J;
+    J.col(0) = Vec3<S>::UnitZ();
+    J.col(1) = Vec3<S>::UnitY();
+    J.col(2) = -Vec3<S>::UnitZ();
+    Eigen::Matrix<S, N, 3> Ji;
+    damped_inverse<S, N>(J, S(0.05), S(0.15), Ji, &m, &mid);
+    const VecN<S, N> qd = Ji * Vec3<S>::UnitZ();  // pan at 1 rad/s
+    EXPECT_NEAR(double(qd(0) - qd(2)), 1.0, 0.01);    // the pan is made
+    // in the weights' ratio (float: A is near singular, its inverse good to 1e-3)
+    const double ratio_tol = std::is_same_v<S, float> ? 1e-2 : 1e-6;
+    EXPECT_NEAR(double(qd(0) / -qd(2)), 10.0, ratio_tol);
+    damped_inverse<S, N>(J, S(0.05), S(0.15), Ji);
+    EXPECT_NEAR(double(Ji.row(0) * Vec3<S>::UnitZ()), 0.5, 1e-3);  // unweighted: half each
+  }
+}
+
 TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
   using S = typename TypeParam::Scalar;
   constexpr int N = TypeParam::n;
@@ -246,8 +286,11 @@ TYPED_TEST(RateLawTest, IntegratorDoesNotWindUpInSaturation) {
     law.compute(m, data, base, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero());
   EXPECT_TRUE(law.compute(m, data, base, qd, Vec3<S>(S(2), S(-1), S(1)), Vec3<S>::Zero(), Vec3<S>::Zero()).saturated);
   EXPECT_LT(law.integral().norm(), S(1e-6)) << "integral " << law.integral().transpose();
-  // Positive control: without saturation it integrates.
+  // Positive control: without saturation it integrates (this random chain sits within the
+  // damped inverse's threshold at q, where the integral takes only the reachable part J J# e:
+  // the threshold off, all of it).
   c.torque_limit.setConstant(S(1e6));
+  c.jacobian_threshold = S(0);
   law.configure(c, m, data);
   kinematics<S, N>(m, data, q);
   for (int k = 0; k < 10; ++k)

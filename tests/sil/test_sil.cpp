@@ -297,6 +297,41 @@ TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
   }
 }
 
+// A yaw-pitch-roll gimbal (the shipped model with its inner two axes swapped: joint 2 pitches,
+// joint 3 rolls) running lookdown_pan: looking straight down its yaw and roll axes are one (gimbal
+// lock, a true singularity of J_omega here, not only of Euler angles). The lighter continuous
+// yaw takes the pan, the null-space joint rates are damped and the integral takes only the
+// reachable error. Before: the least-norm split turned the roll into its stops, the unreachable
+// error wound up the integral and whipped yaw and roll against each other, 27.7 deg and a
+// runaway fault on this seed (16 seeds: mean peak 0.115 deg now, 5.6 before, docs/performance.md).
+TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
+  std::ifstream in(kModel);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string urdf = text.str();
+  const std::string roll = "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.6\"";
+  const std::string pitch = "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.4\"";
+  ASSERT_NE(urdf.find(roll), std::string::npos);
+  ASSERT_NE(urdf.find(pitch), std::string::npos);
+  urdf.replace(urdf.find(roll), roll.size(), "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.6\"");
+  urdf.replace(urdf.find(pitch), pitch.size(), "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.4\"");
+  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_ypr_test.urdf").string();
+  std::ofstream(path) << urdf;
+  std::ifstream sf(kSource + "/sim/scenarios/lookdown_pan.toml");
+  std::stringstream st;
+  st << sf.rdbuf();
+  std::string toml = st.str();
+  toml.replace(toml.find("model = \"../models/gimbal_yrp.urdf\""), std::string("model = \"../models/gimbal_yrp.urdf\"").size(),
+               "model = \"" + path + "\"");
+  toml.replace(toml.find("seed = 4"), 8, "seed = 8");
+  const sil::RunResult r = sil::run_scenario(sil::parse_scenario(toml, "ypr_lookdown.toml"), {});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.final_state, "active") << r.final_reason;
+  EXPECT_EQ(r.events.size(), 1u) << "no fault";
+  EXPECT_LT(r.error.max, 0.3) << "deg";
+  std::printf("yaw-pitch-roll, looking down: peak %.4f deg (estimate %.4f)\n", r.error.max, r.estimate_error.max);
+}
+
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::directory_iterator(kSource + "/sim/scenarios"))
