@@ -20,6 +20,13 @@ using namespace gimbal;
 const std::string kSource = GIMBAL_SOURCE_DIR;
 const std::string kModel = kSource + "/sim/models/gimbal_yrp.urdf";
 
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 std::string base_scenario() {
   return "model = \"" + kModel + "\"\nduration = 0.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n";
 }
@@ -220,10 +227,7 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
 // 1.6 s and the camera fell.
 #ifndef GIMBAL_SANITIZED_BUILD  // the sanitised build runs 3-axis models only (CI time)
 TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
-  std::ifstream in(kModel);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string urdf = text.str();
+  std::string urdf = read_text(kModel);
   const std::string yaw = "<joint name=\"yaw_joint\" type=\"continuous\">";
   ASSERT_NE(urdf.find(yaw), std::string::npos);
   urdf.replace(urdf.find(yaw), yaw.size(), "<joint name=\"yaw_joint\" type=\"fixed\">");
@@ -258,10 +262,7 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
 // taken as the optical frame's orientation: the first one was 90 deg off and faulted (runaway).
 // The start-up probe is off: with exact sensors its turn's direction is a tie either way.
 TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
-  std::ifstream in(kModel);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string urdf = text.str();
+  std::string urdf = read_text(kModel);
   ASSERT_NE(urdf.find("</robot>"), std::string::npos);
   urdf.replace(urdf.find("</robot>"), 8,
                "<joint name=\"optical_joint\" type=\"fixed\"><parent link=\"camera_link\"/>"
@@ -305,10 +306,7 @@ TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
 // error wound up the integral and whipped yaw and roll against each other, 27.7 deg and a
 // runaway fault on this seed (16 seeds: mean peak 0.115 deg now, 5.6 before, docs/performance.md).
 TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
-  std::ifstream in(kModel);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string urdf = text.str();
+  std::string urdf = read_text(kModel);
   const std::string roll = "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.6\"";
   const std::string pitch = "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.4\"";
   ASSERT_NE(urdf.find(roll), std::string::npos);
@@ -317,10 +315,7 @@ TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
   urdf.replace(urdf.find(pitch), pitch.size(), "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.4\"");
   const std::string path = (std::filesystem::temp_directory_path() / "gimbal_ypr_test.urdf").string();
   std::ofstream(path) << urdf;
-  std::ifstream sf(kSource + "/sim/scenarios/lookdown_pan.toml");
-  std::stringstream st;
-  st << sf.rdbuf();
-  std::string toml = st.str();
+  std::string toml = read_text(kSource + "/sim/scenarios/lookdown_pan.toml");
   toml.replace(toml.find("model = \"../models/gimbal_yrp.urdf\""), std::string("model = \"../models/gimbal_yrp.urdf\"").size(),
                "model = \"" + path + "\"");
   toml.replace(toml.find("seed = 4"), 8, "seed = 8");
