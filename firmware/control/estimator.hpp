@@ -128,18 +128,24 @@ template <typename S> class AttitudeEstimator {
     const S k_fast = S(2) * af_ * dt / (S(1) + S(2) * af_ * dt);
     accel_norm_fast_ += k_fast * (f_raw.norm() - accel_norm_fast_);
     const S gate = config_.accel_gate * config_.gravity;
-    // Levelling ends at its time, or at a sign that the vehicle moves while the camera has held
-    // still for a quarter second: the accelerometer's magnitude out of the gate, or its ripple
-    // about the low-passed magnitude (rotor vibration) above a quarter of the gate. While the
-    // camera itself turns (the recenter), and shortly after, its lever arm's acceleration only
-    // closes the gate for those samples.
+    // Levelling ends at its time, or at a sign that the vehicle moves while the camera holds
+    // still: the accelerometer's magnitude out of the gate (still for a quarter second), or its
+    // ripple, the force about its 20 ms mean in {t} (rotor vibration, any direction), above half
+    // the gate (still for half a second: the camera's own turn rings on a long lever arm). While
+    // the camera itself turns (the recenter, the probe) its lever arm's acceleration only closes
+    // the gate for those samples, and the ripple restarts.
     if (levelling_) {
-      const S ripple = sample.accel.norm() - n, k_ripple = dt / (dt + S(0.05));
-      ripple_sq_ += k_ripple * (ripple * ripple - ripple_sq_);
-      if (!(w.norm() < S(0.1) * config_.rate_gate)) still_since_ns_ = sample.timestamp_ns;
-      const bool moving = !(std::abs(n - config_.gravity) < gate) || !(std::abs(accel_norm_fast_ - config_.gravity) < gate) ||
-                          !(ripple_sq_ < S(0.0625) * gate * gate);
-      if ((moving && sample.timestamp_ns - still_since_ns_ >= kStillNs) ||
+      ripple_mean_ += dt / (dt + S(0.02)) * (sample.accel - ripple_mean_);
+      ripple_sq_ += dt / (dt + S(0.05)) * ((sample.accel - ripple_mean_).squaredNorm() - ripple_sq_);
+      if (!(w.norm() < S(0.1) * config_.rate_gate)) {  // the camera turns: its own ripple, not the vehicle's
+        still_since_ns_ = sample.timestamp_ns;
+        ripple_mean_ = sample.accel;
+        ripple_sq_ = S(0);
+      }
+      const hal::TimeNs still = sample.timestamp_ns - still_since_ns_;
+      const bool moving = !(std::abs(n - config_.gravity) < gate) || !(std::abs(accel_norm_fast_ - config_.gravity) < gate);
+      const bool vibrating = !(ripple_sq_ < S(0.25) * gate * gate);
+      if ((moving && still >= kStillNs) || (vibrating && still >= kRingNs) ||
           !(hal::seconds<S>(sample.timestamp_ns - levelling_start_ns_) < config_.levelling_s)) {
         levelling_ = false;
       }
@@ -481,6 +487,7 @@ template <typename S> class AttitudeEstimator {
     start_bias_filter();
     levelling_start_ns_ = s.timestamp_ns;
     ripple_sq_ = S(0);
+    ripple_mean_ = s.accel;
     still_since_ns_ = s.timestamp_ns;
     moved_ns_ = s.timestamp_ns - kSettleNs;  // at rest: settled
     rate_f_.setZero();
@@ -504,11 +511,13 @@ template <typename S> class AttitudeEstimator {
   hal::TimeNs last_ns_ = 0, calibration_start_ns_ = 0, levelling_start_ns_ = 0;
   bool levelling_ = false;
   static constexpr hal::TimeNs kStillNs = 250'000'000;  ///< levelling: the camera still this long before motion is judged
+  static constexpr hal::TimeNs kRingNs = 500'000'000;   ///< ... and before vibration is (its own turn rings)
   hal::TimeNs still_since_ns_ = 0;
   static constexpr hal::TimeNs kSettleNs = 250'000'000;  ///< the bias filter: still this long before a sample counts
   hal::TimeNs moved_ns_ = 0;
   Vec3<S> rate_f_ = Vec3<S>::Zero();
-  S ripple_sq_ = S(0);  ///< mean square of |a| about its low-passed value while levelling [m^2/s^4]
+  S ripple_sq_ = S(0);  ///< mean square of a about its 20 ms mean while levelling [m^2/s^4]
+  Vec3<S> ripple_mean_ = Vec3<S>::Zero();  ///< that mean, in {t} [m/s^2]
   bool have_time_ = false;
   bool accel_used_ = false;
   bool aided_ = false, aid_accepted_ = false;

@@ -564,6 +564,44 @@ TYPED_TEST(EstimatorTest, HeadingAlignmentTakesNoTiltForHeading) {
   }
 }
 
+// The camera's own turn rings: after the start-up probe's fast turn (3 rad/s for 0.3 s) the
+// force rings at 15 Hz, 1 m/s^2 decaying in 0.25 s (a long lever arm on a yaw-pitch-roll
+// gimbal). That is not the vehicle moving: the levelling goes on. The ripple test (a about its
+// 20 ms mean, in {t}, above half the gate) waits 0.5 s after a turn; the old one (|a| about the
+// 5 Hz low-passed magnitude, above a quarter) waited 0.25 s and ended the levelling on the
+// ringing. A rotor vibration that starts later still ends it within the wait.
+TYPED_TEST(EstimatorTest, LevellingOutlastsTheCamerasOwnTurnButNotTheRotors) {
+  using S = TypeParam;
+  const auto turned = [](double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); };
+  for (const bool rotors : {false, true}) {
+    AttitudeEstimator<S> est;
+    EstimatorConfig<S> cfg;
+    cfg.calibration_s = S(0.2);
+    est.configure(cfg);
+    std::int64_t t = 0;
+    while (!est.ready()) est.update(sample<S>(turned(0), Vec3<double>::Zero(), t += kMs));
+    ASSERT_TRUE(est.levelling());
+    double angle = 0;
+    int ended = -1;
+    for (int k = 1; k <= 2000 && ended < 0; ++k) {
+      const bool turning = k <= 300;
+      const double rate = turning ? 3.0 : 0.0, s_after = (k - 300) * 1e-3;
+      angle += rate * 1e-3;
+      Vec3<double> f = Vec3<double>::Zero();  // world frame
+      if (!turning) f.z() = std::exp(-s_after / 0.25) * std::sin(2 * 3.14159265358979 * 15 * s_after);
+      if (rotors && k > 1000) f.x() += 1.0 * std::sin(2 * 3.14159265358979 * 120 * k * 1e-3);
+      est.update(sample<S>(turned(angle), Vec3<double>(0, rate, 0), t += kMs, Vec3<double>::Zero(), f));
+      if (!est.levelling()) ended = k;
+    }
+    if (rotors) {
+      EXPECT_GT(ended, 1000) << "not before the rotors";
+      EXPECT_LT(ended, 1100) << "the rotors end it";
+    } else {
+      EXPECT_EQ(ended, -1) << "ended at " << ended << " ms";
+    }
+  }
+}
+
 TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {
   using S = TypeParam;
   AttitudeEstimator<S> est;
