@@ -304,7 +304,8 @@ TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
 // yaw takes the pan, the null-space joint rates are damped and the integral takes only the
 // reachable error. Before: the least-norm split turned the roll into its stops, the unreachable
 // error wound up the integral and whipped yaw and roll against each other, 27.7 deg and a
-// runaway fault on this seed (16 seeds: mean peak 0.115 deg now, 5.6 before, docs/performance.md).
+// runaway fault on this seed (now 0.034; 16 seeds: mean peak 0.049 deg, worst 0.12, 5.6 before,
+// docs/performance.md).
 TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
   std::string urdf = read_text(kModel);
   const std::string roll = "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.6\"";
@@ -323,7 +324,7 @@ TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
   std::filesystem::remove(path);
   EXPECT_EQ(r.final_state, "active") << r.final_reason;
   EXPECT_EQ(r.events.size(), 1u) << "no fault";
-  EXPECT_LT(r.error.max, 0.3) << "deg";
+  EXPECT_LT(r.error.max, 0.15) << "deg";
   std::printf("yaw-pitch-roll, looking down: peak %.4f deg (estimate %.4f)\n", r.error.max, r.estimate_error.max);
 }
 
