@@ -172,7 +172,9 @@ template <typename S> class AccelBiasFilter {
         Sy(r, k) = x;
       }
     Sy = S(0.5) * (Sy + Sy.transpose()).eval();
-    const Mat3<S> Si = inverse_3x3(Sy);
+    Mat3<S> Si;  // Sy is well conditioned (var I added): adj / det
+    adjugate<S>(Sy, Si);
+    Si /= Sy(0, 0) * Si(0, 0) + Sy(0, 1) * Si(1, 0) + Sy(0, 2) * Si(2, 0);
     S K[6][3];
     S dx[6];
 #pragma GCC unroll 1
@@ -208,21 +210,6 @@ template <typename S> class AccelBiasFilter {
     dg_ += dx[2];
     return out;
   }
-  static Mat3<S> inverse_3x3(const Mat3<S>& A) {  // by cofactors (A is well conditioned: var I added)
-    Mat3<S> C;
-    C(0, 0) = A(1, 1) * A(2, 2) - A(1, 2) * A(2, 1);
-    C(0, 1) = A(0, 2) * A(2, 1) - A(0, 1) * A(2, 2);
-    C(0, 2) = A(0, 1) * A(1, 2) - A(0, 2) * A(1, 1);
-    C(1, 0) = A(1, 2) * A(2, 0) - A(1, 0) * A(2, 2);
-    C(1, 1) = A(0, 0) * A(2, 2) - A(0, 2) * A(2, 0);
-    C(1, 2) = A(0, 2) * A(1, 0) - A(0, 0) * A(1, 2);
-    C(2, 0) = A(1, 0) * A(2, 1) - A(1, 1) * A(2, 0);
-    C(2, 1) = A(0, 1) * A(2, 0) - A(0, 0) * A(2, 1);
-    C(2, 2) = A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0);
-    const S det = A(0, 0) * C(0, 0) + A(0, 1) * C(1, 0) + A(0, 2) * C(2, 0);
-    return C / det;
-  }
-
   void restart_interval() {
     f_sum_.setZero();
     covered_ = S(0);

@@ -180,7 +180,6 @@ template <typename S, int N> class Controller {
     }
     predict(in.now_ns);
     const Mat3<S> R0 = base_.motion().pose.R;
-    const Mat3<S> R_home = mul<S>(R0, home_tool_);
 
     // Lifecycle.
     switch (state_) {
@@ -209,7 +208,7 @@ template <typename S, int N> class Controller {
     if (state_ == hal::Lifecycle::active) {
       if constexpr (N < 3) follow_unreachable();
       if (probe_ != Probe::off) probe(in.now_ns);
-      const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())), R_home);
+      const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())));
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
       const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_);
       if (!ro.torque.allFinite()) {

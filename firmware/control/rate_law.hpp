@@ -43,16 +43,12 @@ inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<
     S w;
     if constexpr (N == 3) {
       // Square: w = |det J| (= sqrt det(J^T J)), and away from the singularity the exact
-      // inverse, whose rows are the columns' cross products over det J.
-      const Vec3<S> a = J.col(0), b = J.col(1), c = J.col(2);
-      const Vec3<S> bc = cross<S>(b, c), ca = cross<S>(c, a), ab = cross<S>(a, b);
-      const S det = a.dot(bc);
+      // inverse, adj J / det J.
+      Mat3<S> adj;
+      const S det = adjugate<S>(J, adj);
       w = std::abs(det);
       if (w >= w0 && w > S(0)) {
-        const S inv = S(1) / det;
-        out.row(0) = (inv * bc).transpose();
-        out.row(1) = (inv * ca).transpose();
-        out.row(2) = (inv * ab).transpose();
+        out = (S(1) / det) * adj;
         return w;
       }
     }
@@ -68,15 +64,9 @@ inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<
       A.diagonal().array() += l * l;
     }
     if constexpr (N == 3) {
-      // A is symmetric: the rows of A^-1 are its columns' cross products over det A (as above).
-      const Vec3<S> a0 = A.col(0), a1 = A.col(1), a2 = A.col(2);
-      const Vec3<S> r0 = cross<S>(a1, a2), r1 = cross<S>(a2, a0), r2 = cross<S>(a0, a1);
-      const S inv = S(1) / a0.dot(r0);
-      Mat3<S> Ai;
-      Ai.row(0) = (inv * r0).transpose();
-      Ai.row(1) = (inv * r1).transpose();
-      Ai.row(2) = (inv * r2).transpose();
-      out = mul_by_transpose<S>(Ai, J);
+      Mat3<S> adj;
+      const S inv = S(1) / adjugate<S>(A, adj);
+      out = mul_by_transpose<S>(Mat3<S>(inv * adj), J);
     } else {
       out = A.inverse() * J.transpose();
     }

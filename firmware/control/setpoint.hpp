@@ -85,9 +85,8 @@ template <typename S> class SetpointGenerator {
     has_goal_ = true;
   }
 
-  /// One tick. R_vehicle: base attitude R_0; w_vehicle: its spatial rate (world);
-  /// R_home: R_0 R_{0t}(0), the tool's pose at zero joint angles.
-  const Reference<S>& step(const Mat3<S>& R_vehicle, const Vec3<S>& w_vehicle_world, const Mat3<S>& R_home) {
+  /// One tick. R_vehicle: base attitude R_0; w_vehicle: its spatial rate (world).
+  const Reference<S>& step(const Mat3<S>& R_vehicle, const Vec3<S>& w_vehicle_world) {
     if (has_pending_) {
       has_pending_ = false;
       const bool re_enter = pending_.mode != command_.mode || pending_.mode == Mode::angle ||
@@ -123,7 +122,7 @@ template <typename S> class SetpointGenerator {
         }
         break;
       case Mode::recenter:
-        goal_ = R_home;
+        goal_ = mul<S>(R_vehicle, home_);  // R_0 R_{0t}(0): the tool's pose at zero joint angles
         goal_rate = w_vehicle_world;
         break;
     }

@@ -139,6 +139,17 @@ template <typename S> inline Mat3<S> mul_by_transpose(const Mat3<S>& A, const Ma
   return C;
 }
 
+/// The adjugate of a 3 x 3 matrix, its rows the cross products of A's columns (a1 x a2,
+/// a2 x a0, a0 x a1), and det A = a0 . (a1 x a2): A^-1 = adj / det.
+template <typename S> inline S adjugate(const Mat3<S>& A, Mat3<S>& adj) {
+  const Vec3<S> a0 = A.col(0), a1 = A.col(1), a2 = A.col(2);
+  const Vec3<S> r0 = cross<S>(a1, a2);
+  adj.row(0) = r0.transpose();
+  adj.row(1) = cross<S>(a2, a0).transpose();
+  adj.row(2) = cross<S>(a0, a1).transpose();
+  return a0.dot(r0);
+}
+
 namespace so3 {
 
 /// hat: R^3 -> so(3), hat(w) x = w x x.

@@ -54,6 +54,17 @@ template <typename S> double angle_between(const Mat3<S>& a, const Mat3<double>&
   return so3::log<double>(Mat3<double>(a.template cast<double>().transpose() * b)).norm();
 }
 
+/// The default configuration with a 0.2 s calibration, calibrated at rest in pose R: returns
+/// with the estimator ready (levelling), t at its last sample.
+template <typename S> AttitudeEstimator<S> calibrated_at(const Mat3<double>& R, std::int64_t& t) {
+  AttitudeEstimator<S> est;
+  EstimatorConfig<S> cfg;
+  cfg.calibration_s = S(0.2);
+  est.configure(cfg);
+  while (!est.ready()) est.update(sample<S>(R, Vec3<double>::Zero(), t += kMs));
+  return est;
+}
+
 // hal::nanoseconds and hal::seconds (the estimator's dt, the aid windows) give what the plain
 // 64-bit conversion gives, on both sides of the 32-bit shortcut.
 TYPED_TEST(EstimatorTest, TimeDifferencesConvertAsThe64BitConversion) {
@@ -519,13 +530,9 @@ TYPED_TEST(EstimatorTest, BiasFilterTakesNoBiasFromTheVehiclesAccelerationInOneP
 TYPED_TEST(EstimatorTest, LevellingEndsWhenTheVehicleMoves) {
   using S = TypeParam;
   for (const int kind : {0, 1, 2}) {  // 0: still, 1: rotor vibration, 2: a 1 m/s^2 climb
-    AttitudeEstimator<S> est;
-    EstimatorConfig<S> cfg;
-    cfg.calibration_s = S(0.2);
-    est.configure(cfg);
     const Mat3<double> I = Mat3<double>::Identity();
     std::int64_t t = 0;
-    while (!est.ready()) est.update(sample<S>(I, Vec3<double>::Zero(), t += kMs));
+    AttitudeEstimator<S> est = calibrated_at<S>(I, t);
     ASSERT_TRUE(est.levelling());
     for (int k = 1; k <= 1000; ++k) {
       Vec3<double> a = Vec3<double>::Zero();
@@ -544,13 +551,9 @@ TYPED_TEST(EstimatorTest, LevellingEndsWhenTheVehicleMoves) {
 // times tan 60 deg: 3.5 mrad off.)
 TYPED_TEST(EstimatorTest, HeadingAlignmentTakesNoTiltForHeading) {
   using S = TypeParam;
-  AttitudeEstimator<S> est;
-  EstimatorConfig<S> cfg;
-  cfg.calibration_s = S(0.2);
-  est.configure(cfg);
   const Mat3<double> pitched = Eigen::AngleAxisd(60 * 3.14159265358979 / 180, Vec3<double>::UnitY()).toRotationMatrix();
   std::int64_t t = 0;
-  while (!est.ready()) est.update(sample<S>(pitched, Vec3<double>::Zero(), t += kMs));
+  const AttitudeEstimator<S> est = calibrated_at<S>(pitched, t);
   const Mat3<double> R0 = est.orientation().template cast<double>();
   for (const double tilt_axis : {0.0, 0.7, 1.9}) {  // the tilt's horizontal axis, its angle from x
     AttitudeEstimator<S> e = est;
@@ -574,12 +577,8 @@ TYPED_TEST(EstimatorTest, LevellingOutlastsTheCamerasOwnTurnButNotTheRotors) {
   using S = TypeParam;
   const auto turned = [](double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); };
   for (const bool rotors : {false, true}) {
-    AttitudeEstimator<S> est;
-    EstimatorConfig<S> cfg;
-    cfg.calibration_s = S(0.2);
-    est.configure(cfg);
     std::int64_t t = 0;
-    while (!est.ready()) est.update(sample<S>(turned(0), Vec3<double>::Zero(), t += kMs));
+    AttitudeEstimator<S> est = calibrated_at<S>(turned(0), t);
     ASSERT_TRUE(est.levelling());
     double angle = 0;
     int ended = -1;

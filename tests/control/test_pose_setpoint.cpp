@@ -111,7 +111,7 @@ TYPED_TEST(PoseSetpointTest, SlewRespectsRateAndAccelerationLimitsAndArrives) {
   double max_rate = 0, max_acc = 0;
   int arrived = -1;
   for (int k = 0; k < 5000; ++k) {
-    const Reference<S>& r = sp.step(I, Vec3<S>::Zero(), I);
+    const Reference<S>& r = sp.step(I, Vec3<S>::Zero());
     ASSERT_TRUE(r.R.allFinite());
     max_rate = std::max(max_rate, double(r.rate.norm()));
     max_acc = std::max(max_acc, double((r.rate - prev_rate).norm()) * 1000.0);
@@ -144,7 +144,7 @@ TYPED_TEST(PoseSetpointTest, PansWhileLookingStraightDown) {
   c.pan_rate = S(1.0);
   sp.command(c);
   for (int k = 0; k < 2000; ++k) {
-    const Reference<S>& r = sp.step(I, Vec3<S>::Zero(), I);
+    const Reference<S>& r = sp.step(I, Vec3<S>::Zero());
     ASSERT_TRUE(r.R.allFinite());
     EXPECT_LT(double((r.R * Vec3<S>::UnitX() - Vec3<S>(S(0), S(0), S(-1))).norm()), 1e-4) << "tick " << k;
   }
@@ -167,13 +167,13 @@ TYPED_TEST(PoseSetpointTest, FollowTracksVehicleHeadingOutsideTheDeadband) {
   sp.command(c);
   // A yaw inside the deadband: the camera stays.
   const Mat3<S> small = so3::exp<S>(Vec3<S>(S(0), S(0), S(0.5) * cfg.follow_deadband));
-  for (int k = 0; k < 3000; ++k) sp.step(small, Vec3<S>::Zero(), I);
+  for (int k = 0; k < 3000; ++k) sp.step(small, Vec3<S>::Zero());
   EXPECT_LT(angle_between<S>(sp.reference().R, I), 1e-6);
   // A 60 deg yaw: the camera follows to within the deadband, keeping its entry offset
   // (it was at 0 while the vehicle was at half the deadband).
   const double yaw = 1.0471975511965976;
   const Mat3<S> big = so3::exp<S>(Vec3<S>(S(0), S(0), S(yaw)));
-  for (int k = 0; k < 8000; ++k) sp.step(big, Vec3<S>::Zero(), I);
+  for (int k = 0; k < 8000; ++k) sp.step(big, Vec3<S>::Zero());
   const Vec3<S> x = sp.reference().R * Vec3<S>::UnitX();
   EXPECT_NEAR(std::atan2(double(x.y()), double(x.x())), yaw - 1.5 * double(cfg.follow_deadband), 2e-3);
   EXPECT_NEAR(double(x.z()), 0.0, 1e-5);  // heading only: no pitch
@@ -189,9 +189,9 @@ TYPED_TEST(PoseSetpointTest, FpvFollowsTheWholeVehicleAttitude) {
   Command<S> c;
   c.mode = Mode::fpv;
   sp.command(c);
-  sp.step(I, Vec3<S>::Zero(), I);  // entry captures the camera's offset from the vehicle
+  sp.step(I, Vec3<S>::Zero());  // entry captures the camera's offset from the vehicle
   const Mat3<S> Rv = so3::exp<S>(Vec3<S>(S(0.3), S(-0.2), S(0.8)));
-  for (int k = 0; k < 5000; ++k) sp.step(Rv, Vec3<S>::Zero(), I);
+  for (int k = 0; k < 5000; ++k) sp.step(Rv, Vec3<S>::Zero());
   EXPECT_LT(angle_between<S>(sp.reference().R, Mat3<S>(Rv * tool)), 2e-4);
 }
 
@@ -206,9 +206,10 @@ TYPED_TEST(PoseSetpointTest, RecenterReturnsHomeThenLocks) {
   c.after_recenter = Mode::lock;
   sp.command(c);
   const Mat3<S> home = so3::exp<S>(Vec3<S>(S(0), S(0), S(0.2)));
+  sp.set_home(home);  // the vehicle level (I): the recenter's goal is the home pose itself
   bool saw_recenter = false;
   for (int k = 0; k < 5000; ++k) {
-    sp.step(I, Vec3<S>::Zero(), home);
+    sp.step(I, Vec3<S>::Zero());
     saw_recenter = saw_recenter || sp.mode() == Mode::recenter;
   }
   EXPECT_TRUE(saw_recenter);
