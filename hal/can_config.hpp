@@ -119,8 +119,19 @@ template <typename S> struct ImuConfig {
 };
 
 /// DroneCAN commands from the autopilot (uavcan.equipment.camera_gimbal.AngularCommand).
+/// The axes that AngularCommand and Status quaternions are given in (docs/drives.md, "Command
+/// input"). The loop itself works in its own (flu) axes; the command input converts at the bus.
+enum class CommandFrame : std::uint8_t {
+  /// DroneCAN's convention (specification, "Coordinate frames and rotation representation"):
+  /// body and camera x forward, y right, z down; world north, east, down. What PX4 sends.
+  frd,
+  /// The loop's own (REP 103): body and camera x forward, y left, z up; world z up.
+  flu,
+};
+
 struct CommandInputConfig {
   bool enabled = false;
+  CommandFrame frame = CommandFrame::frd;  ///< the axes of the quaternions on the bus
   std::uint8_t gimbal_id = 0;         ///< the gimbal_id this gimbal answers to
   std::array<std::uint8_t, 8> sources{};  ///< accepted source node IDs (first `source_count`)
   std::size_t source_count = 0;

@@ -476,6 +476,8 @@ void Loader::read_commands(Reader& t) {
   hal::can::CommandInputConfig& cmd = c_.commands;
   cmd.enabled = t.boolean("enabled", false);
   cmd.gimbal_id = std::uint8_t(t.integer("gimbal_id", 0, 0, 255));
+  cmd.frame = t.choice("frame", std::string("frd"), {"frd", "flu"}) == "flu" ? hal::can::CommandFrame::flu
+                                                                              : hal::can::CommandFrame::frd;
   c_.command_rate_hz = t.number("max_rate_hz", 100, 0, 1000, true);
   cmd.min_interval_ns = std::int64_t(std::llround(1e9 / c_.command_rate_hz));
   cmd.rate_timeout_ns = std::int64_t(std::llround(1e6 * t.number("rate_timeout_ms", 500, 1, 10000)));
@@ -494,7 +496,7 @@ void Loader::read_commands(Reader& t) {
   }
   if (cmd.enabled && cmd.source_count == 0 && (!t.has("sources") || sources))
     t.error(t.node("sources"), "sources", "is required with enabled = true: the node IDs of the autopilots whose commands count");
-  t.finish("keys of [commands]: enabled, gimbal_id, sources, max_rate_hz, rate_timeout_ms");
+  t.finish("keys of [commands]: enabled, gimbal_id, frame, sources, max_rate_hz, rate_timeout_ms");
 }
 
 void Loader::read_other(Reader& o, std::size_t index) {

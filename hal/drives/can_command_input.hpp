@@ -20,11 +20,13 @@ namespace gimbal::hal::drives {
 
 using protocols::dronecan::GimbalMode;
 
-/// An accepted AngularCommand, quaternions as w, x, y, z (DroneCAN sends x, y, z, w).
+/// An accepted AngularCommand, quaternions as w, x, y, z (DroneCAN sends x, y, z, w), in the
+/// loop's own axes (x forward, y left, z up) whatever `CommandInputConfig::frame` the bus uses.
 template <typename S> struct GimbalCommand {
   GimbalMode mode = GimbalMode::orientation_body_frame;
   /// Orientation modes: the commanded orientation, normalised. ANGULAR_VELOCITY mode: the
-  /// quaternion as sent (a rate quaternion, not unit; its meaning is the autopilot's).
+  /// quaternion as sent (a rate quaternion, not unit; its meaning is the autopilot's), its axes
+  /// converted as an orientation's.
   Eigen::Matrix<S, 4, 1> quaternion_wxyz = Eigen::Matrix<S, 4, 1>(S(1), S(0), S(0), S(0));
   std::uint8_t source = 0;  ///< DroneCAN node it came from
   TimeNs timestamp_ns = 0;  ///< receive time of the transfer's last frame
@@ -80,7 +82,9 @@ template <typename S> class CanCommandInput {
       count_up(counters_.wrong_gimbal);
       return true;
     }
-    Eigen::Matrix<S, 4, 1> q(m.quaternion_xyzw[3], m.quaternion_xyzw[0], m.quaternion_xyzw[1], m.quaternion_xyzw[2]);
+    const Eigen::Matrix<S, 4, 1> q_bus(m.quaternion_xyzw[3], m.quaternion_xyzw[0], m.quaternion_xyzw[1],
+                                       m.quaternion_xyzw[2]);
+    Eigen::Matrix<S, 4, 1> q = to_other_axes(q_bus);
     const GimbalMode mode = static_cast<GimbalMode>(m.command_mode);
     if (mode != GimbalMode::angular_velocity) {
       const S norm = std::sqrt(q.squaredNorm());  // finite: float16 inputs, checked by the decoder
@@ -116,7 +120,8 @@ template <typename S> class CanCommandInput {
   // ---- what we publish ------------------------------------------------------------------
 
   /// What the next camera_gimbal.Status says: our mode and the camera orientation in the
-  /// vehicle's body frame (w, x, y, z; a non-finite one is sent as identity).
+  /// vehicle's body frame (w, x, y, z in the loop's axes, sent in the bus's; a non-finite one is
+  /// sent as identity).
   void set_status(GimbalMode mode, const Eigen::Matrix<S, 4, 1>& camera_in_body_wxyz) {
     status_mode_ = mode;
     status_q_ = camera_in_body_wxyz.allFinite() ? camera_in_body_wxyz : Eigen::Matrix<S, 4, 1>(S(1), S(0), S(0), S(0));
@@ -146,7 +151,8 @@ template <typename S> class CanCommandInput {
       protocols::dronecan::GimbalStatus<S> m;
       m.gimbal_id = cfg_.gimbal_id;
       m.command_mode = static_cast<std::uint8_t>(status_mode_);
-      m.camera_orientation_in_body_frame_xyzw = {status_q_(1), status_q_(2), status_q_(3), status_q_(0)};
+      const Eigen::Matrix<S, 4, 1> q = to_other_axes(status_q_);
+      m.camera_orientation_in_body_frame_xyzw = {q(1), q(2), q(3), q(0)};
       std::uint8_t payload[32];
       const std::size_t n = protocols::dronecan::encode_gimbal_status(m, !bus_.fd_enabled(), payload, sizeof payload);
       send_transfer(kStatusPriority, protocols::dronecan::kGimbalStatus, status_tid_, payload, n);
@@ -165,6 +171,14 @@ template <typename S> class CanCommandInput {
   static constexpr std::uint8_t kNodeStatusPriority = 24;
 
  private:
+  /// A rotation between the loop's axes (flu) and frd's: both frames of it turned by half a turn
+  /// about x, F R F with F = diag(1, -1, -1), the quaternion (w, x, -y, -z). Its own inverse;
+  /// world z up becomes down and y left right, so frd's north is the loop's world x.
+  Eigen::Matrix<S, 4, 1> to_other_axes(const Eigen::Matrix<S, 4, 1>& q) const {
+    if (cfg_.frame == can::CommandFrame::flu) return q;
+    return Eigen::Matrix<S, 4, 1>(q(0), q(1), -q(2), -q(3));
+  }
+
   static bool due(TimeNs last, bool sent, TimeNs interval, TimeNs now) { return !sent || elapsed_ns(last, now) >= interval; }
 
   bool listed(std::uint8_t source) const {

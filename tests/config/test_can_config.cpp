@@ -117,6 +117,13 @@ TEST(CanConfig, ConvertsUnitsAndScalar) {
   const double expect[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
   for (int k = 0; k < 9; ++k) EXPECT_NEAR(c.imu.rotation[std::size_t(k)], expect[k], 1e-15) << k;
   EXPECT_THROW((gimbal::host::to_system_config<double, 2>(c)), gimbal::host::CanConfigError);
+  // The commands' axes: DroneCAN's frd unless told.
+  EXPECT_EQ(c.commands.frame, gimbal::hal::can::CommandFrame::frd);
+  const auto flu = gimbal::host::parse_can_config(bus() + mit(1, 0x11) + mit(2, 0x12) + mit(3, 0x13) +
+                                                      "[commands]\nframe = \"flu\"\n",
+                                                  "t.toml");
+  EXPECT_EQ(flu.commands.frame, gimbal::hal::can::CommandFrame::flu);
+  EXPECT_EQ((gimbal::host::to_system_config<float, 3>(flu).commands.frame), gimbal::hal::can::CommandFrame::flu);
 }
 
 TEST(CanConfig, NoImuTableMeansNoImuOnTheBus) {
@@ -260,6 +267,7 @@ TEST(CanConfig, EveryRuleNamesItsKey) {
       {bus() + j3 + "[commands]\ngimbal_id = 256\n", "commands.gimbal_id: must be in [0, 255]"},
       {bus() + j3 + "[commands]\nmax_rate_hz = 0\n", "commands.max_rate_hz: must be in (0, 1000]"},
       {bus() + j3 + "[commands]\nrate_timeout_ms = 0\n", "commands.rate_timeout_ms: must be in [1, 10000]"},
+      {bus() + j3 + "[commands]\nframe = \"ned\"\n", "commands.frame: must be one of"},
       // bus load above 100 %: 3 MIT motors at 2 kHz
       {"control_rate_hz = 2000\n" + bus() + j3, "bus load: 162 % of 1000000 bit/s with worst-case bit stuffing: above 100 %"},
       // model

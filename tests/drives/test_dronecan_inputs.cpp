@@ -178,12 +178,25 @@ TYPED_TEST(DroneCanInputs, CommandFromAConfiguredSourceIsNormalisedAndReordered)
   EXPECT_EQ(c.timestamp_ns, at);
   const double n = std::sqrt(0.25 + 0.875 * 0.875);
   const double tol = tight<S>() * 4;
+  // DroneCAN's axes (x forward, y right, z down) into the loop's (y left, z up): (w, x, -y, -z).
   EXPECT_NEAR(double(c.quaternion_wxyz(0)), 0.875 / n, tol);
   EXPECT_EQ(double(c.quaternion_wxyz(1)), 0.0);
   EXPECT_EQ(double(c.quaternion_wxyz(2)), 0.0);
-  EXPECT_NEAR(double(c.quaternion_wxyz(3)), 0.5 / n, tol);
+  EXPECT_NEAR(double(c.quaternion_wxyz(3)), -0.5 / n, tol);
   EXPECT_FALSE(rig.backend.commands().read(c));
   EXPECT_EQ(rig.backend.commands().counters().rx.accepted, 1u);
+  // commands.frame = "flu": taken as sent.
+  auto flu = reference_config<S>();
+  flu.commands.frame = hal::can::CommandFrame::flu;
+  Rig<S> same(flu);
+  for (const CanFrame& f : angular_command_frames<S>(5, 0, 0, 1, {S(0.25), S(-0.25), S(0.5), S(0.75)})) same.peer_send(f);
+  same.poll();
+  ASSERT_TRUE(same.backend.commands().read(c));
+  const double m = std::sqrt(0.0625 * 2 + 0.25 + 0.5625);
+  EXPECT_NEAR(double(c.quaternion_wxyz(0)), 0.75 / m, tol);
+  EXPECT_NEAR(double(c.quaternion_wxyz(1)), 0.25 / m, tol);
+  EXPECT_NEAR(double(c.quaternion_wxyz(2)), -0.25 / m, tol);
+  EXPECT_NEAR(double(c.quaternion_wxyz(3)), 0.5 / m, tol);
 }
 
 TYPED_TEST(DroneCanInputs, CommandsAreFilteredByReason) {
@@ -236,7 +249,7 @@ TYPED_TEST(DroneCanInputs, CommandsAreRateLimited) {
   command(S(0.5));
   ASSERT_TRUE(rig.backend.commands().read(c));
   EXPECT_EQ(c.mode, GimbalMode::orientation_body_frame);
-  EXPECT_NEAR(double(c.quaternion_wxyz(3)), 0.5, 1e-3);  // float16 of sqrt(0.75) and renormalised
+  EXPECT_NEAR(double(c.quaternion_wxyz(3)), -0.5, 1e-3);  // float16 of sqrt(0.75), renormalised, z down to up
   // A flood at 1 kHz for 100 ms: about one in ten accepted.
   const std::uint32_t before = rig.backend.commands().counters().rx.accepted;
   for (int i = 0; i < 100; ++i) {
@@ -271,8 +284,9 @@ TYPED_TEST(DroneCanInputs, StatusAndNodeStatusArePublishedAtTheirRates) {
         ASSERT_EQ(dc::decode_gimbal_status(t.payload, t.len, !t.fd, m), Reject::none);
         EXPECT_EQ(m.gimbal_id, 0);
         EXPECT_EQ(m.command_mode, 2);
-        // xyzw on the wire from our wxyz.
-        EXPECT_EQ(m.camera_orientation_in_body_frame_xyzw, (std::array<S, 4>{S(0.5), S(-0.5), S(0.5), S(0.5)}));
+        // xyzw on the wire from our wxyz (w, x, y, z) = (0.5, 0.5, -0.5, 0.5), in DroneCAN's axes
+        // (w, x, -y, -z).
+        EXPECT_EQ(m.camera_orientation_in_body_frame_xyzw, (std::array<S, 4>{S(0.5), S(0.5), S(-0.5), S(0.5)}));
         ++status;
       } else if (t.data_type_id == dc::kNodeStatus.id) {
         ASSERT_EQ(dc::decode_node_status(t.payload, t.len, last_node), Reject::none);

@@ -443,6 +443,46 @@ TEST(Runtime, AngularCommandsBySourceNormAndRate) {
   EXPECT_EQ(r.runtime.commands_applied(), 2u);
 }
 
+// DroneCAN's axes (x forward, y right, z down; the specification's "Coordinate frames"), as an
+// autopilot builds its command: PX4's mount driver sends Quatf(Eulerf(roll, pitch, yaw)), the
+// Tait-Bryan z-y-x quaternion, pitch negative down, yaw positive to the right. The camera's
+// commanded orientation on the vehicle, R_0^T goal H^T, must then look down and to the right in
+// the loop's own axes (x forward, y left, z up).
+std::array<double, 4> frd_euler_xyzw(double roll, double pitch, double yaw) {
+  const double cr = std::cos(roll / 2), sr = std::sin(roll / 2), cp = std::cos(pitch / 2), sp = std::sin(pitch / 2),
+               cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
+  return {sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+          cr * cp * cy + sr * sp * sy};
+}
+
+TEST(Runtime, BodyFrameCommandsAreInDroneCansAxes) {
+  for (const bool frd : {true, false}) {
+    host::CanConfig c = host::load_can_config(kConfig);
+    c.commands.frame = frd ? hal::can::CommandFrame::frd : hal::can::CommandFrame::flu;
+    Rig r(test_options(), c);
+    ASSERT_GT(r.start_until_active(), 0);
+    r.steps(300);
+    std::uint8_t tid = 0;
+    auto look = [&](const std::array<double, 4>& q_xyzw) {
+      for (const CanFrame& f : angular_command_frames<double>(5, tid++, 0, 2, q_xyzw)) r.peer.node->send(f);
+      r.steps(50);
+      const auto& ctl = r.runtime.controller();
+      const Mat3<double> on_vehicle = ctl.base_estimator().motion().pose.R.transpose() * ctl.setpoint().goal() *
+                                      ctl.home_orientation().transpose();
+      return Vec3<double>(on_vehicle.col(0));  // the camera's forward axis on the vehicle
+    };
+    const double a = 30 * kPi / 180, tol = 2e-3;  // float16 on the wire
+    const Vec3<double> down = look(frd_euler_xyzw(0, -a, 0));
+    const Vec3<double> right = look(frd_euler_xyzw(0, 0, a));
+    const double s = frd ? 1 : -1;  // the same frames read in the loop's axes: up and left
+    EXPECT_NEAR(down.z(), -s * std::sin(a), tol) << "frd " << frd;
+    EXPECT_NEAR(down.x(), std::cos(a), tol);
+    EXPECT_NEAR(right.y(), -s * std::sin(a), tol) << "frd " << frd;
+    EXPECT_NEAR(right.x(), std::cos(a), tol);
+    EXPECT_EQ(r.runtime.commands_applied(), 2u);
+  }
+}
+
 // ANGULAR_VELOCITY: the rate quaternion (the rotation of one second) becomes a rate command,
 // its rotation vector the pan / tilt / roll rates; a non-unit one is refused; the rate is
 // zeroed when no command follows within commands.rate_timeout_ms (500 ms by default).
@@ -462,8 +502,9 @@ TEST(Runtime, AngularVelocityCommandsPanAndTimeOut) {
   EXPECT_EQ(r.runtime.commands_refused(), 1u);
   EXPECT_EQ(r.runtime.commands_applied(), 0u);
   const double h0 = heading();
-  // 0.2 rad/s of pan: the rotation of 0.2 rad about z in one second.
-  const std::array<double, 4> pan{0, 0, std::sin(0.1), std::cos(0.1)};
+  // 0.2 rad/s of pan to the left: the rotation of 0.2 rad about DroneCAN's z (down) in one
+  // second is a turn to the right, so -0.2 rad about z.
+  const std::array<double, 4> pan{0, 0, -std::sin(0.1), std::cos(0.1)};
   std::uint8_t tid = 1;
   for (int k = 0; k < 4; ++k) {  // every 100 ms for 0.4 s
     send(tid++, pan);

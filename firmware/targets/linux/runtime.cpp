@@ -166,7 +166,8 @@ void Runtime::tick() {
     } else {
       // The rate quaternion is the rotation the camera makes in one second: its rotation vector
       // is the rate [rad/s], x roll and y tilt about the camera's axes, z pan about the vertical
-      // (the rate mode's axes; the setpoint clamps each to setpoint.command_rate_limit).
+      // (the rate mode's axes; the setpoint clamps each to setpoint.command_rate_limit), in the
+      // loop's axes (y left, z up: the command input has turned DroneCAN's frd into them).
       const Scalar n = gc.quaternion_wxyz.norm();
       if (!(std::abs(n - Scalar(1)) <= Scalar(0.05))) {
         ++commands_refused_;
