@@ -102,6 +102,8 @@ template <typename S> struct EstimatorConfig {
   S heading_crossover_hz = S(0.02); ///< yaw slaved to the autopilot's heading at this crossover (when it sends attitude)
   S base_accel_filter_hz = S(30);  ///< low-pass of the base linear acceleration estimate
   S base_angular_accel_filter_hz = S(40);  ///< cut-off of the base angular-acceleration differentiator
+  /// First-order low-pass on the differentiators' inputs (the base and joint rates), 0: none.
+  S base_rate_filter_hz = S(40);
   S gravity = S(9.81);             ///< |g| [m/s^2]
   S max_dt = S(0.02);              ///< longer gaps between IMU samples are not integrated [s]
   /// From an IMU sample's instant to its HAL timestamp [ns]: 0 when the backend stamps the
@@ -221,6 +223,8 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
     return "estimator.base_accel_filter_hz: must be positive";
   if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))
     return "estimator.base_angular_accel_filter_hz: must be positive";
+  if (bad(e.base_rate_filter_hz) || e.base_rate_filter_hz < S(0))
+    return "estimator.base_rate_filter_hz: must be >= 0";
   if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
   if (bad(e.accel_bias_sigma) || e.accel_bias_sigma < S(0) || e.accel_bias_sigma > S(10))
     return "estimator.accel_bias_sigma: must be in [0, 10] m/s^2";

@@ -379,6 +379,7 @@ template <typename S> class AttitudeEstimator {
 
  private:
   static constexpr int kAidBins = 128;  ///< history of the world-frame specific force for aid()
+  static_assert((kAidBins & (kAidBins - 1)) == 0, "slot_of masks: a power of two");
   static constexpr hal::TimeNs kCompGapNs = 50'000'000;  ///< longer between compensations: not joined
   struct AidBin {
     Vec3<S> integral = Vec3<S>::Zero();  ///< integral of the specific force over the covered time [m/s]
@@ -395,7 +396,8 @@ template <typename S> class AttitudeEstimator {
   };
   static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
   // The ring slot of bin k (k < 0 too: times before the clock's epoch, a lagged compensation).
-  static std::size_t slot_of(std::int64_t k) { return std::size_t(((k % kAidBins) + kAidBins) % kAidBins); }
+  // k mod kAidBins in [0, kAidBins) by a mask (two's complement), no 64-bit division on the MCU.
+  static std::size_t slot_of(std::int64_t k) { return std::size_t(k & std::int64_t(kAidBins - 1)); }
 
   // The specific force between two samples, linearly interpolated, integrated (trapezoid) into
   // the bins the interval spans, split at the bin edges.
@@ -582,7 +584,9 @@ template <typename S, int N> class BaseEstimator {
     wf_ = two_pi * c.base_angular_accel_filter_hz;
     // Through int32 (the delay is milliseconds): float to int64 would pull in double routines on a
     // single-precision FPU.
-    const S lag = S(2) * kZeta / wf_;  // [s], at most 1 (a filter below 0.25 Hz: no differentiator)
+    pf_ = two_pi * c.base_rate_filter_hz;
+    kpf_ = pf_ > S(0) ? pf_ / (rate_hz + pf_) : S(1);  // backward Euler, pf dt / (1 + pf dt)
+    const S lag = S(2) * kZeta / wf_ + (pf_ > S(0) ? S(1) / pf_ : S(0));  // [s], at most 1 (a filter below 0.25 Hz: no differentiator)
     lag_ns_ = hal::TimeNs(std::int32_t((lag < S(1) ? lag : S(1)) * S(1e9) + S(0.5)));
     af_ = two_pi * c.base_accel_filter_hz;
     dt_ = S(1) / rate_hz;
@@ -609,17 +613,24 @@ template <typename S, int N> class BaseEstimator {
     if (vehicle != nullptr && vehicle->has_rate) w0 = vehicle->rate;
     if (!initialised_) {
       w_f_ = w0;
+      w_in_ = w0;
       w_dot_.setZero();
       qd_f_ = qd;
+      qd_in_ = qd;
       qdd_.setZero();
       initialised_ = true;
     }
+    // The inputs' low-pass (base_rate_filter_hz; kpf_ = 1 without one).
+    w_in_ += kpf_ * (w0 - w_in_);
+    qd_in_ += kpf_ * (qd - qd_in_);
+    flush_tiny<S, 3>(w_in_);
+    flush_tiny<S, N>(qd_in_);
     // State-variable filter: x1' = x2, x2' = wf^2 (u - x1) - 2 zeta wf x2 (semi-implicit Euler).
     const S z = kZeta;
-    w_dot_ += dt_ * (wf_ * wf_ * (w0 - w_f_) - S(2) * z * wf_ * w_dot_);
+    w_dot_ += dt_ * (wf_ * wf_ * (w_in_ - w_f_) - S(2) * z * wf_ * w_dot_);
     w_f_ += dt_ * w_dot_;
     // The same filter on the joint rates: qdd lags as omega_0-dot does.
-    qdd_ += dt_ * (wf_ * wf_ * (qd - qd_f_) - S(2) * z * wf_ * qdd_);
+    qdd_ += dt_ * (wf_ * wf_ * (qd_in_ - qd_f_) - S(2) * z * wf_ * qdd_);
     qd_f_ += dt_ * qdd_;
     flush_tiny<S, 3>(w_dot_);
     flush_tiny<S, 3>(w_f_);
@@ -658,7 +669,9 @@ template <typename S, int N> class BaseEstimator {
 
  private:
   static constexpr S kZeta = S(0.8);  ///< the differentiators' damping
-  S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81);
+  S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81), pf_ = S(0), kpf_ = S(1);
+  Vec3<S> w_in_ = Vec3<S>::Zero();  // the differentiators' low-passed inputs
+  VecN<S, N> qd_in_ = VecN<S, N>::Zero();
   hal::TimeNs lag_ns_ = 0;
   bool initialised_ = false;
   Vec3<S> w_f_ = Vec3<S>::Zero(), w_dot_ = Vec3<S>::Zero(), accel_ = Vec3<S>::Zero(), lever_ = Vec3<S>::Zero();

@@ -112,8 +112,15 @@ template <typename S, int N> class RateController {
     friction_ = c.friction_feedforward;
     inv_friction_velocity_ = S(1) / c.friction_velocity;
     dt_ = S(1) / c.rate_hz;
-    // The baseline's constant axis inertias: diag M at the zero pose (what a tuner identifies).
-    axis_inertia_ = mass_matrix<S, N>(model, data, VecN<S, N>::Zero()).diagonal();
+    // The baseline's constant axis inertias: diag M at the zero pose (what a tuner identifies),
+    // M e_i from the rate loop's own RNEA on a still base whose acceleration cancels gravity
+    // (the MCU image then carries no composite-rigid-body pass).
+    const VecN<S, N> z = VecN<S, N>::Zero();
+    forward_kinematics<S, N>(model, data, z);
+    BaseMotion<S> still{};
+    still.twist_dot.template tail<3>() = model.gravity;
+    for (int i = 0; i < N; ++i)
+      axis_inertia_(i) = rigid_body_torque<S, N>(model, data, still, z, VecN<S, N>(VecN<S, N>::Unit(i)))(i);
     reset();
   }
 

@@ -62,6 +62,7 @@ void read_controller_settings(toml_read::Reader& t, ControllerSettings& s) {
     s.base_accel_filter_hz = e->number("base_accel_filter_hz", s.base_accel_filter_hz, 0, kHuge, true);
     s.base_angular_accel_filter_hz =
         e->number("base_angular_accel_filter_hz", s.base_angular_accel_filter_hz, 0, kHuge, true);
+    s.base_rate_filter_hz = e->number("base_rate_filter_hz", s.base_rate_filter_hz, 0, kHuge);
     s.imu_latency = e->number("imu_latency", s.imu_latency, 0, 0.1);
     s.latency_compensation = e->boolean("latency_compensation", s.latency_compensation);
     e->finish();

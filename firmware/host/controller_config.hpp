@@ -46,7 +46,8 @@ struct ControllerSettings {
          autopilot_accel_density = kEstimatorDefaults.autopilot_accel_density,
          levelling_accel_density = kEstimatorDefaults.levelling_accel_density;
   double base_accel_filter_hz = kEstimatorDefaults.base_accel_filter_hz,
-         base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz;
+         base_angular_accel_filter_hz = kEstimatorDefaults.base_angular_accel_filter_hz,
+         base_rate_filter_hz = kEstimatorDefaults.base_rate_filter_hz;
   double imu_latency = 0;  ///< [s]
   bool latency_compensation = kEstimatorDefaults.latency_compensation;
   // [controller.setpoint]
@@ -95,6 +96,7 @@ control::ControllerConfig<S, N> to_controller_config(const ControllerSettings& s
   cc.bias_probe_angle = S(s.bias_probe_deg * kDeg);
   cc.estimator.base_accel_filter_hz = S(s.base_accel_filter_hz);
   cc.estimator.base_angular_accel_filter_hz = S(s.base_angular_accel_filter_hz);
+  cc.estimator.base_rate_filter_hz = S(s.base_rate_filter_hz);
   cc.estimator.imu_latency_ns = std::int64_t(s.imu_latency * 1e9 + 0.5);
   cc.estimator.latency_compensation = s.latency_compensation;
   cc.setpoint.max_rate = S(s.max_rate_dps * kDeg);

@@ -765,4 +765,66 @@ TYPED_TEST(EstimatorTest, YawJointAgainstTheVehiclesYawLeavesNoLeverAcceleration
   EXPECT_LT(got.template cast<double>().norm(), pick<S>(1e-5, 1e-12));
 }
 
+// The base estimator's differentiators and what lag_ns() says of them. A base accelerating ever
+// faster, omega_0 = b t^2 / 2, is differentiated into b (t - lag) once settled: the state-variable
+// filter's 2 zeta / omega_n plus, with base_rate_filter_hz, the first-order low-pass's 1 / omega_c
+// (each exact for a ramp, within half a sample). And an encoder's counts, differenced into joint
+// rates, reach the base's angular acceleration at a fraction with that low-pass: above omega_n
+// the differentiator alone passes them at its full gain omega_n^2 up to the Nyquist frequency.
+TYPED_TEST(EstimatorTest, BaseDifferentiatorsLagByLagNsAndTheLowPassTakesTheEncoderNoise) {
+  using S = TypeParam;
+  Rng rng(31);
+  const Model<S, 3> m = test::random_model<3>(rng).template cast<S>();
+  Data<S, 3> d;
+  const VecN<S, 3> q(S(0.2), S(-0.4), S(0.3));
+  forward_kinematics<S, 3>(m, d, q);
+  body_jacobian<S, 3>(m, d);
+  const Mat3<S> Rt = d.tool.R;  // a level, unturned base: R_0 = I
+  const Vec3<S> f = Rt.transpose() * Vec3<S>(S(0), S(0), S(9.81));
+  const Vec3<double> axis = Vec3<double>(0.3, -0.5, 0.8).normalized();
+  const double kPi = 3.14159265358979323846;
+  double noise[2] = {0, 0};
+  for (const double pf : {0.0, 40.0}) {
+    EstimatorConfig<S> c;
+    c.base_rate_filter_hz = S(pf);
+    BaseEstimator<S, 3> base;
+    base.configure(c, S(1000));
+    const double zeta = 0.8, wn = 2 * kPi * double(c.base_angular_accel_filter_hz);
+    const double expect_lag = 2 * zeta / wn + (pf > 0 ? 1 / (2 * kPi * pf) : 0);
+    EXPECT_NEAR(double(base.lag_ns()) * 1e-9, expect_lag, 1e-6) << pf;
+    const double b = 3.0;  // [rad/s^3]
+    const VecN<S, 3> still = VecN<S, 3>::Zero();
+    double t = 0;
+    for (int k = 0; k <= 300; ++k) {
+      t = 1e-3 * k;
+      const Vec3<double> w0 = axis * (0.5 * b * t * t);
+      base.update(d.tool, d.body_jacobian, still, Rt, Vec3<S>(Rt.transpose() * w0.template cast<S>()), f, nullptr);
+    }
+    const double delay = t - double(base.angular_acceleration().dot(axis.template cast<S>())) / b;
+    EXPECT_NEAR(delay, expect_lag, 0.6e-3) << pf;  // within half a sample (measured 0.5 ms early)
+    // The noise: joint 2 turns at 0.05 rad/s, its encoder (16384 counts a turn) differenced per
+    // tick; the tool's gyro sees the true turn, the base is still.
+    base.reset();
+    const double lsb = 2 * kPi / 16384, v = 0.05;
+    double prev = 0, sq = 0;
+    int n = 0;
+    for (int k = 1; k <= 3000; ++k) {
+      const double angle = std::floor(v * 1e-3 * k / lsb) * lsb;
+      VecN<S, 3> qd = VecN<S, 3>::Zero(), qd_true = VecN<S, 3>::Zero();
+      qd(1) = S((angle - prev) / 1e-3);
+      qd_true(1) = S(v);
+      prev = angle;
+      const Vec3<S> wt = d.body_jacobian.template topRows<3>() * qd_true;
+      base.update(d.tool, d.body_jacobian, qd, Rt, wt, f, nullptr);
+      if (k > 500) {
+        sq += double(base.angular_acceleration().squaredNorm());
+        ++n;
+      }
+    }
+    noise[pf > 0 ? 1 : 0] = std::sqrt(sq / n);
+  }
+  EXPECT_GT(noise[0], 1.0);  // rad/s^2: the quantisation, differentiated, is there to take
+  EXPECT_LT(noise[1], 0.5 * noise[0]) << noise[0] << " " << noise[1];  // measured 8.5 and 2.0 rad/s^2
+}
+
 }  // namespace

@@ -65,8 +65,12 @@ case "$mode" in
     # Float round-off (newlib against glibc, arm-none-eabi-gcc's fused multiply-adds against the
     # host's separate ones) grows in the closed loop over 3.6 s into a different noise path. Over
     # six round-off variants of one loop (the image, the host, the host with FMA, each of two
-    # commits) rms spread 0.0960 to 0.0977 deg (1.8 %) and max 0.1517 to 0.1580 deg (4 %): the
-    # bounds are 3 % on rms and 7 % on max (a broken float path moves them by factors).
+    # commits) rms spread 0.0960 to 0.0977 deg (1.8 %) and max 0.1517 to 0.1580 deg (4 %) when
+    # the run's errors were ten times larger. With today's (session 16: the host, the host built
+    # -march=x86-64-v3 with FMA, before and after the base-rate filter, and the image) rms spread
+    # 0.01082 to 0.01146 deg (5.8 %) and max, one extreme of a 1 s score, 0.02288 to 0.02677 deg
+    # (17 %): the bounds are 10 % on rms and 25 % on max (a broken float path moves them by
+    # factors).
     python3 - "$out" "$ref" <<'PY'
 import re, sys
 def summary(text):
@@ -76,7 +80,7 @@ def summary(text):
         sys.exit("run_m4f: no summary in:\n" + text)
     return [int(x) for x in m.groups()], [float(x) for x in e.groups()]
 (qt, qe), (ht, he) = summary(sys.argv[1]), summary(sys.argv[2])
-TOL = {"rms": 0.03, "max": 0.07}  # relative to the host's
+TOL = {"rms": 0.10, "max": 0.25}  # relative to the host's
 print("QEMU image: ticks/active/scored %s, rms %.6f max %.6f" % (qt, qe[0], qe[1]))
 print("host float: ticks/active/scored %s, rms %.6f max %.6f" % (ht, he[0], he[1]))
 bad = []
