@@ -182,6 +182,15 @@ template <typename S, int N> struct ControllerConfig {
 /// Returns nullptr when the configuration is usable, else the name of the first bad field
 /// and why ("tuning.rate_natural_frequency_hz: must be below rate_hz / 10"). (Cold, as
 /// Controller::configure.)
+/// The damping of the base estimator's differentiators (BaseEstimator).
+inline constexpr double kDifferentiatorZeta = 0.8;
+/// Their delay at low frequencies [s]: 2 zeta / omega_n, plus 1 / omega_c with the inputs' low-pass.
+template <typename S> inline S differentiator_lag(const EstimatorConfig<S>& e) {
+  const S two_pi = S(6.283185307179586);
+  return S(2 * kDifferentiatorZeta) / (two_pi * e.base_angular_accel_filter_hz) +
+         (e.base_rate_filter_hz > S(0) ? S(1) / (two_pi * e.base_rate_filter_hz) : S(0));
+}
+
 template <typename S, int N> [[gnu::cold]] inline const char* validate(const ControllerConfig<S, N>& c) {
   auto bad = [](S x) { return !(x == x) || x > S(1e30) || x < S(-1e30); };
   if (bad(c.rate_hz) || c.rate_hz <= S(0)) return "rate_hz: must be positive";
@@ -225,6 +234,10 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
     return "estimator.base_angular_accel_filter_hz: must be positive";
   if (bad(e.base_rate_filter_hz) || e.base_rate_filter_hz < S(0))
     return "estimator.base_rate_filter_hz: must be >= 0";
+  // The lever arm's acceleration is recorded this late beside the specific force, and an aid
+  // waits for it: the 256 ms record must still hold the window (up to 0.1 s) by then.
+  if (!(differentiator_lag<S>(e) <= S(0.1)))
+    return "estimator.base_rate_filter_hz: the differentiators' delay must be at most 0.1 s (docs/tuning.md)";
   if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
   if (bad(e.accel_bias_sigma) || e.accel_bias_sigma < S(0) || e.accel_bias_sigma > S(10))
     return "estimator.accel_bias_sigma: must be in [0, 10] m/s^2";

@@ -586,7 +586,7 @@ template <typename S, int N> class BaseEstimator {
     // single-precision FPU.
     pf_ = two_pi * c.base_rate_filter_hz;
     kpf_ = pf_ > S(0) ? pf_ / (rate_hz + pf_) : S(1);  // backward Euler, pf dt / (1 + pf dt)
-    const S lag = S(2) * kZeta / wf_ + (pf_ > S(0) ? S(1) / pf_ : S(0));  // [s], at most 1 (a filter below 0.25 Hz: no differentiator)
+    const S lag = differentiator_lag<S>(c);  // [s], at most 0.1 in a validated configuration; clamped at 1
     lag_ns_ = hal::TimeNs(std::int32_t((lag < S(1) ? lag : S(1)) * S(1e9) + S(0.5)));
     af_ = two_pi * c.base_accel_filter_hz;
     dt_ = S(1) / rate_hz;
@@ -668,7 +668,7 @@ template <typename S, int N> class BaseEstimator {
   hal::TimeNs lag_ns() const { return lag_ns_; }
 
  private:
-  static constexpr S kZeta = S(0.8);  ///< the differentiators' damping
+  static constexpr S kZeta = S(kDifferentiatorZeta);  ///< the differentiators' damping
   S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81), pf_ = S(0), kpf_ = S(1);
   Vec3<S> w_in_ = Vec3<S>::Zero();  // the differentiators' low-passed inputs
   VecN<S, N> qd_in_ = VecN<S, N>::Zero();

@@ -83,6 +83,15 @@ TEST(Scenario, ErrorsNameTheLineTheKeyAndWhy) {
     EXPECT_EQ(std::string(e.what()).rfind("bad.toml:2: model ", 0), 0u) << e.what();
     EXPECT_NE(std::string(e.what()).find("has 6 moving joints"), std::string::npos) << e.what();
   }
+  // Differentiators slower than the aid record allows (0.13 + 0.08 s late): refused by name, as
+  // the controller's validation finds it; 40 and 40 Hz (10.4 ms) run.
+  const sil::Scenario slow = sil::parse_scenario(base_scenario() + "base_angular_accel_filter_hz = 2\nbase_rate_filter_hz = 2\n", "slow.toml");
+  try {
+    sil::run_scenario(slow);
+    ADD_FAILURE() << "0.21 s of differentiator delay was run";
+  } catch (const sil::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("base_rate_filter_hz: the differentiators' delay"), std::string::npos) << e.what();
+  }
 }
 
 // A file written for a shorter start-up (the 3 s of before the levelling) still loads: the
