@@ -64,10 +64,10 @@ void print_table(const sil::RunResult& r, const sil::Scenario& sc, std::ostream&
   row("estimate vs truth", r.estimate_error);
   row("desired vs estimate", r.control_error);
   if (r.can) row("camera vs held (CAN)", r.can->hold_error);
-  o << "\ntorque [N m]                rms        max\n";
+  o << "\ntorque [N m]                rms        max  tick step rms\n";
   for (std::size_t i = 0; i < r.torque_rms.size(); ++i)
     o << "  joint " << std::left << std::setw(14) << (i + 1) << std::right << std::setw(11) << std::setprecision(5)
-      << r.torque_rms[i] << std::setw(11) << r.torque_max[i] << '\n';
+      << r.torque_rms[i] << std::setw(11) << r.torque_max[i] << std::setw(15) << r.torque_step_rms[i] << '\n';
   o << "  saturated " << std::setprecision(2) << 100.0 * r.saturated_fraction << "% of the time\n";
   if (!r.settling.empty()) {
     o << "\ncommands (settling within " << std::defaultfloat << sc.settle_tolerance_deg << " deg of the goal)\n";
@@ -113,6 +113,7 @@ nlohmann::json to_json(const sil::RunResult& r, const sil::Scenario& sc) {
   j["control_error_deg"] = stats_json(r.control_error);
   j["torque_rms_nm"] = r.torque_rms;
   j["torque_max_nm"] = r.torque_max;
+  j["torque_step_rms_nm"] = r.torque_step_rms;
   j["saturated_fraction"] = r.saturated_fraction;
   nlohmann::json st = nlohmann::json::array();
   for (const sil::Settling& s : r.settling)

@@ -73,6 +73,9 @@ struct RunResult {
   Stats estimate_error;         ///< angle between estimated and true tool orientation
   Stats control_error;          ///< angle between desired and estimated orientation (what the loop itself sees)
   std::vector<double> torque_rms, torque_max;
+  /// RMS of each joint's torque change from one tick to the next over the score: the command's
+  /// jitter (sensor noise fed through the law: what a motor hums and heats with) [N m].
+  std::vector<double> torque_step_rms;
   double saturated_fraction = 0;
   std::vector<Event> events;
   std::vector<Settling> settling;

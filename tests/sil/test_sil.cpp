@@ -9,10 +9,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace {
 
@@ -145,6 +147,29 @@ TEST(Runner, LoggingDoesNotChangeTheRun) {
   EXPECT_EQ(a.error.max, b.error.max);
   EXPECT_EQ(a.estimate_error.max, b.estimate_error.max);
   EXPECT_EQ(a.torque_rms, b.torque_rms);
+  EXPECT_EQ(a.torque_step_rms, b.torque_step_rms);
+  // The torque's tick-to-tick jitter, from the log's rows of the score (9 digits each).
+  std::istringstream rows(csv.str());
+  std::string line;
+  std::getline(rows, line);  // header: t, state, mode, 5 errors, tau1..tau3, ...
+  std::vector<double> sq(3, 0.0), prev(3, 0.0);
+  int steps = -1;
+  while (std::getline(rows, line)) {
+    std::vector<double> v;
+    std::stringstream cells(line);
+    for (std::string c; std::getline(cells, c, ',');) v.push_back(std::stod(c));
+    if (v[0] < -0.0005) continue;
+    for (int i = 0; i < 3; ++i) {
+      if (steps >= 0) sq[std::size_t(i)] += (v[std::size_t(8 + i)] - prev[std::size_t(i)]) * (v[std::size_t(8 + i)] - prev[std::size_t(i)]);
+      prev[std::size_t(i)] = v[std::size_t(8 + i)];
+    }
+    ++steps;
+  }
+  ASSERT_GT(steps, 100);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_GT(b.torque_step_rms[i], 0.0);
+    EXPECT_NEAR(std::sqrt(sq[i] / steps), b.torque_step_rms[i], 1e-6 * b.torque_max[i]) << i;
+  }
 }
 
 // The full-stack path (`gimbal sim --can-config`): deterministic; every tick's three MIT
@@ -437,7 +462,7 @@ TEST(SimCommand, ExitCodesAndJson) {
   o.progress = false;
   EXPECT_EQ(cli::run_sim(o, out, err), 0) << err.str();
   const nlohmann::json j = nlohmann::json::parse(out.str());
-  for (const char* k : {"pointing_error_deg", "pointing_error_axis_deg", "torque_rms_nm", "saturated_fraction",
+  for (const char* k : {"pointing_error_deg", "pointing_error_axis_deg", "torque_rms_nm", "torque_step_rms_nm", "saturated_fraction",
                         "supervisor_events", "commands", "realtime_factor", "expectations_met"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["commands"].size(), 4u);
