@@ -130,7 +130,8 @@ ojson to_json(const CanCheck& r) {
     ojson sources = ojson::array();
     for (std::size_t k = 0; k < c.commands.source_count; ++k) sources.push_back(c.commands.sources[k]);
     j["commands"] = {{"enabled", c.commands.enabled}, {"gimbal_id", c.commands.gimbal_id}, {"sources", sources},
-                     {"max_rate_hz", c.command_rate_hz}};
+                     {"max_rate_hz", c.command_rate_hz},
+                     {"frame", c.commands.frame == hal::can::CommandFrame::flu ? "flu" : "frd"}};
     ojson others = ojson::array();
     for (const auto& o : c.other_devices) others.push_back({{"name", o.name}, {"type", o.type}, {"ids", o.ids}});
     j["other_devices"] = others;
@@ -185,7 +186,8 @@ void print_text(const CanCheck& r, std::ostream& out) {
   if (c.commands.enabled) {
     out << ", gimbal_id " << int(c.commands.gimbal_id) << ", sources";
     for (std::size_t k = 0; k < c.commands.source_count; ++k) out << ' ' << int(c.commands.sources[k]);
-    out << ", at most " << c.command_rate_hz << " Hz";
+    out << ", at most " << c.command_rate_hz << " Hz, axes "
+        << (c.commands.frame == hal::can::CommandFrame::flu ? "flu (x forward, y left, z up)" : "frd (x forward, y right, z down)");
   }
   out << "\n";
   for (std::size_t k = 0; k < c.other_devices.size(); ++k) {

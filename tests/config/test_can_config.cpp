@@ -539,6 +539,8 @@ TEST(CanCheckCli, JsonAgreesWithTheLibrary) {
   EXPECT_EQ(j["joints"].size(), 3u);
   EXPECT_EQ(j["joints"][0]["driver"], "mit");
   EXPECT_EQ(j["imu"]["node_id"], 10);
+  EXPECT_EQ(j["commands"]["frame"], "frd");  // the file's: DroneCAN's axes
+  EXPECT_NE(run({"can", "check", file.string()}).out.find("axes frd (x forward, y right, z down)"), std::string::npos);
   EXPECT_NEAR(j["bus_load"]["load_percent"].get<double>(), std::round(lib.load.fraction * 1e4) / 100, 1e-9);
   EXPECT_EQ(j["bus_load"]["items"].size(), lib.load.items.size());
   EXPECT_EQ(j["bus_load"]["verdict"], "ok");
