@@ -174,6 +174,8 @@ template <typename S> class AccelBiasFilter {
     Sy = S(0.5) * (Sy + Sy.transpose()).eval();
     Mat3<S> Si;  // Sy is well conditioned (var I added): adj / det
     adjugate<S>(Sy, Si);
+    // det by the first row's expansion, not adjugate()'s a0 . (a1 x a2): the same sum, but in
+    // this order float's results stay those the filter was measured with.
     Si /= Sy(0, 0) * Si(0, 0) + Sy(0, 1) * Si(1, 0) + Sy(0, 2) * Si(2, 0);
     S K[6][3];
     S dx[6];

@@ -584,8 +584,8 @@ template <typename S, int N> class BaseEstimator {
     wf_ = two_pi * c.base_angular_accel_filter_hz;
     // Through int32 (the delay is milliseconds): float to int64 would pull in double routines on a
     // single-precision FPU.
-    pf_ = two_pi * c.base_rate_filter_hz;
-    kpf_ = pf_ > S(0) ? pf_ / (rate_hz + pf_) : S(1);  // backward Euler, pf dt / (1 + pf dt)
+    const S pf = two_pi * c.base_rate_filter_hz;
+    kpf_ = pf > S(0) ? pf / (rate_hz + pf) : S(1);  // backward Euler, pf dt / (1 + pf dt)
     const S lag = differentiator_lag<S>(c);  // [s], at most 0.1 in a validated configuration; clamped at 1
     lag_ns_ = hal::TimeNs(std::int32_t((lag < S(1) ? lag : S(1)) * S(1e9) + S(0.5)));
     af_ = two_pi * c.base_accel_filter_hz;
@@ -669,7 +669,7 @@ template <typename S, int N> class BaseEstimator {
 
  private:
   static constexpr S kZeta = S(kDifferentiatorZeta);  ///< the differentiators' damping
-  S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81), pf_ = S(0), kpf_ = S(1);
+  S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81), kpf_ = S(1);
   Vec3<S> w_in_ = Vec3<S>::Zero();  // the differentiators' low-passed inputs
   VecN<S, N> qd_in_ = VecN<S, N>::Zero();
   hal::TimeNs lag_ns_ = 0;

@@ -116,7 +116,7 @@ template <typename S, int N> class RateController {
     // M e_i from the rate loop's own RNEA on a still base whose acceleration cancels gravity
     // (the MCU image then carries no composite-rigid-body pass).
     const VecN<S, N> z = VecN<S, N>::Zero();
-    forward_kinematics<S, N>(model, data, z);
+    joint_transforms<S, N>(model, data, z);  // all the RNEA reads
     BaseMotion<S> still{};
     still.twist_dot.template tail<3>() = model.gravity;
     for (int i = 0; i < N; ++i)

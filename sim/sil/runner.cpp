@@ -376,7 +376,6 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   Mat3<double> R_hold = Mat3<double>::Identity();
   err.reserve(std::size_t(total - start_tick));
   std::vector<double> tau_sq(N, 0.0), tau_max(N, 0.0), tau_step_sq(N, 0.0), tau_prev(N, 0.0);
-  std::size_t tau_steps = 0;
   std::size_t saturated = 0;
   Mat3<double> C = Mat3<double>::Identity();  // estimator world -> true world, set at activation
   bool aligned = false;
@@ -483,7 +482,6 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
         if (k > start_tick) tau_step_sq[std::size_t(i)] += (t - tau_prev[std::size_t(i)]) * (t - tau_prev[std::size_t(i)]);
         tau_prev[std::size_t(i)] = t;
       }
-      if (k > start_tick) ++tau_steps;
       saturated += out.saturated;
       if (open && aligned) {
         const Mat3<double> Rg = C * ctl->setpoint().goal().template cast<double>();
@@ -522,7 +520,8 @@ template <typename S, int N> RunResult run(const Scenario& sc, const host::UrdfC
   for (int i = 0; i < N; ++i) {
     res.torque_rms.push_back(std::sqrt(tau_sq[std::size_t(i)] / n));
     res.torque_max.push_back(tau_max[std::size_t(i)]);
-    res.torque_step_rms.push_back(std::sqrt(tau_step_sq[std::size_t(i)] / double(std::max<std::size_t>(tau_steps, 1))));
+    // Steps between the scored ticks: one fewer than those.
+    res.torque_step_rms.push_back(std::sqrt(tau_step_sq[std::size_t(i)] / double(std::max<std::size_t>(res.scored_ticks, 2) - 1)));
   }
   res.saturated_fraction = double(saturated) / n;
   res.final_state = control::to_string(ctl->state());
