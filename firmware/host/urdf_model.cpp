@@ -88,6 +88,10 @@ struct XmlInertial {
   std::array<double, 6> inertia{};  // ixx ixy ixz iyy iyz izz
 };
 
+// How far from unit length a joint axis may be: CAD exporters print axes to four to six
+// digits (0.7071 0 0.7071 is 1e-5 short), which is normalised; further off is a typo, refused.
+constexpr double kAxisNormTolerance = 1e-3;
+
 constexpr std::array<const char*, 6> kInertiaAttributes = {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"};
 
 // Reads <inertial> strictly; returns the reason it cannot be used, or "" when it can.
@@ -218,7 +222,9 @@ class Builder {
       } else {
         check_moving_joint(joint);
         joint_in_parent_ref.push_back(ref_to_link * origin);
-        axes.emplace_back(joint.axis.x, joint.axis.y, joint.axis.z);
+        // Normalised: exporters print axes to a few digits (check_moving_joint refused any
+        // further from unit length than kAxisNormTolerance).
+        axes.push_back(Vec3<double>(joint.axis.x, joint.axis.y, joint.axis.z).normalized());
         chain.joint_names.push_back(joint.name);
         chain.link_names.push_back(link.name);
         chain.viscous.push_back(joint.dynamics ? joint.dynamics->damping : 0.0);
@@ -323,11 +329,11 @@ class Builder {
     }
     const Vec3<double> a(j.axis.x, j.axis.y, j.axis.z);
     if (!a.allFinite()) fail_joint(j, "axis is not finite");
-    if (std::abs(a.norm() - 1.0) > 1e-9) {
+    if (!(std::abs(a.norm() - 1.0) <= kAxisNormTolerance)) {
       std::ostringstream os;
       os.precision(17);
       os << "axis (" << a.x() << " " << a.y() << " " << a.z() << ") is not a unit vector (norm " << a.norm()
-         << ")";
+         << "; within " << kAxisNormTolerance << " of 1 it is normalised)";
       fail_joint(j, os.str());
     }
     if (j.type == urdf::Joint::REVOLUTE && j.limits && !(j.limits->lower <= j.limits->upper))

@@ -9,7 +9,9 @@
 
 #include <pthread.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -131,6 +133,27 @@ TEST(UrdfModel, FixedChildrenAreMergedIntoTheirParent) {
   // Rod of two point-ish masses 0.5 m from the COM: 0.01 * 2 + 2 * 1 * 0.25 about x and y.
   EXPECT_NEAR(chain.inertia[0].maxCoeff(), 0.52, 1e-12);
   EXPECT_NEAR(chain.base_inertia(3, 3), 1.1, 1e-15);  // base mass + sensor
+}
+
+// An axis printed to five digits (as CAD exporters write them) is normalised, and the model is
+// the exact axis's: the bob swings about (0, 1, 1) / sqrt 2 through the same rotation. Further
+// from unit length than 1e-3 is refused (NamesTheJointOrLinkAndTheReason).
+TEST(UrdfModel, AnAxisPrintedToFewDigitsIsNormalised) {
+  const auto rounded = load_urdf_string(pendulum("revolute", "0 0.70711 0.70711")).model<1>();
+  const auto exact = load_urdf_string(pendulum("revolute", "0 0.70710678118654752 0.70710678118654752")).model<1>();
+  gimbal::Data<double, 1> a, b;
+  for (double q : {0.3, -0.9}) {
+    const Eigen::Matrix<double, 1, 1> qv(q);
+    gimbal::forward_kinematics(rounded, a, qv);
+    gimbal::forward_kinematics(exact, b, qv);
+    EXPECT_LT((a.tool.R - b.tool.R).norm(), 1e-15) << q;
+    EXPECT_LT((a.tool.p - b.tool.p).norm(), 1e-15) << q;
+    // A rotation by q about the unit axis: the tool's z turns by q about it, not by 1.0000012 q.
+    const gimbal::Vec3<double> u(0, std::sqrt(0.5), std::sqrt(0.5));
+    EXPECT_NEAR(std::acos(std::clamp(a.tool.R.col(0).dot(gimbal::Vec3<double>::UnitX()), -1.0, 1.0)), std::abs(q), 1e-14);
+    EXPECT_LT((a.tool.R * u - u).norm(), 1e-15) << q;
+  }
+  expect_error(pendulum("revolute", "0 0.7 0.7"), "joint 'j1'", "not a unit vector");  // 1e-2 short
 }
 
 TEST(UrdfModel, WrongJointCountForN) {
