@@ -142,6 +142,7 @@ template <typename S, int N> class Controller {
         sample_ns_ = imu.timestamp_ns;
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
+      estimator_.set_commanded_turn(state_ == hal::Lifecycle::active && reference_turns());
       estimator_.update(imu, Vec3<S>::Zero(), data_.tool.R);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
@@ -251,6 +252,13 @@ template <typename S, int N> class Controller {
   const ControllerConfig<S, N>& config() const { return config_; }
 
  private:
+  /// Whether the last tick's reference turns the camera (a slew, a pan: faster than 0.01 rad/s or
+  /// accelerating faster than 0.1 rad/s^2; a held reference decays to zero).
+  bool reference_turns() const {
+    const Reference<S>& r = setpoint_.reference();
+    return r.rate.squaredNorm() > S(1e-4) || r.rate_dot.squaredNorm() > S(1e-2);
+  }
+
   /// An IMU sample's instant: its timestamp less estimator.imu_latency (saturated at the clock's start).
   hal::TimeNs sample_instant(hal::TimeNs stamp) const {
     const hal::TimeNs lat = config_.estimator.imu_latency_ns, lowest = std::numeric_limits<hal::TimeNs>::min();

@@ -32,6 +32,8 @@ template <typename S> class AttitudeEstimator {
     ki_ = (two_pi * config.bias_crossover_hz) * (two_pi * config.bias_crossover_hz);
     kp_level_ = two_pi * config.levelling_crossover_hz;
     af_ = two_pi * config.accel_filter_hz;
+    rate_gate2_ = config.rate_gate * config.rate_gate;
+    still_gate2_ = (S(0.1) * config.rate_gate) * (S(0.1) * config.rate_gate);
     bias_filter_.configure(config.accel_bias_sigma, config.accel_bias_walk, config.gravity);
     r_vehicle_ = config.vehicle_accel_density * config.vehicle_accel_density;
     r_aid_ = config.autopilot_accel_density * config.autopilot_accel_density;
@@ -110,7 +112,8 @@ template <typename S> class AttitudeEstimator {
     R_ = mul<S>(R_, so3::exp<S>(Vec3<S>((w + w_prev) * (S(0.5) * dt))));
     // The compensated specific force in the world frame: recorded for aid(), and filtered.
     const Vec3<S> f_raw = mul<S>(R_, Vec3<S>(sample.accel - accel_compensation - accel_bias_));
-    if (have_record_) record(prev_ns, f_prev_, last_ns_, f_raw, !(w.norm() < config_.rate_gate));
+    const S w2 = w.squaredNorm();  // compared with the gates squared: no square root per sample
+    if (have_record_) record(prev_ns, f_prev_, last_ns_, f_raw, !(w2 < rate_gate2_));
     f_prev_ = f_raw;
     have_record_ = true;
     // Second-order low-pass (critically damped, semi-implicit) of the compensated specific force,
@@ -137,7 +140,9 @@ template <typename S> class AttitudeEstimator {
     if (levelling_) {
       ripple_mean_ += dt / (dt + S(0.02)) * (sample.accel - ripple_mean_);
       ripple_sq_ += dt / (dt + S(0.05)) * ((sample.accel - ripple_mean_).squaredNorm() - ripple_sq_);
-      if (!(w.norm() < S(0.1) * config_.rate_gate)) {  // the camera turns: its own ripple, not the vehicle's
+      // The camera turns (or is commanded to: its first milliseconds' acceleration rings before
+      // the gyro shows the turn): its own ripple, not the vehicle's.
+      if (!(w2 < still_gate2_) || commanded_turn_) {
         still_since_ns_ = sample.timestamp_ns;
         ripple_mean_ = sample.accel;
         ripple_sq_ = S(0);
@@ -153,7 +158,7 @@ template <typename S> class AttitudeEstimator {
     // Aided, the autopilot's acceleration corrects the tilt instead (aid()); the gyro holds it in
     // between. Levelling (at rest) uses the accelerometer whether aided or not.
     accel_used_ = (!aided_ || levelling_) && std::abs(n - config_.gravity) < gate &&
-                  std::abs(accel_norm_fast_ - config_.gravity) < gate && w.norm() < config_.rate_gate;
+                  std::abs(accel_norm_fast_ - config_.gravity) < gate && w2 < rate_gate2_;
     // With the accelerometer-bias filter (EstimatorConfig::accel_bias_sigma > 0), it takes the
     // tilt correction over from the calibration's end: while levelling, and unaided after it
     // (aided, aid() feeds it), at the same crossovers while the camera keeps its pose.
@@ -162,7 +167,7 @@ template <typename S> class AttitudeEstimator {
     // The bias filter's stillness: the rate low-passed as the force is (vibration is not a turn).
     if (bias_filter_.started()) {
       rate_f_ += (af_ * dt / (S(1) + af_ * dt)) * (w - rate_f_);
-      if (!(rate_f_.norm() < S(0.1) * config_.rate_gate)) moved_ns_ = sample.timestamp_ns;
+      if (!(rate_f_.squaredNorm() < still_gate2_)) moved_ns_ = sample.timestamp_ns;
     }
     if (accel_used_ && filtered) {
       // Only with the camera still, and the low-passed force settled since it moved: a turn's
@@ -201,6 +206,11 @@ template <typename S> class AttitudeEstimator {
     R_ = mul<S>(Rz, R_);
     accel_f_ = Rz * accel_f_;  // the filter state is in the world frame
   }
+
+  /// Whether the loop commands the camera to turn (its reference moves): the levelling's end test
+  /// then takes the accelerometer's ripple and magnitude for the camera's own, as it does once the
+  /// gyro shows the turn.
+  void set_commanded_turn(bool on) { commanded_turn_ = on; }
 
   /// Aiding by the autopilot's acceleration (docs/tuning.md, "Estimator"). While on, the per-sample
   /// accelerometer correction is off and aid() corrects the tilt instead, once per autopilot message.
@@ -497,6 +507,7 @@ template <typename S> class AttitudeEstimator {
 
   EstimatorConfig<S> config_{};
   S kp_ = S(0), ki_ = S(0), kp_level_ = S(0), af_ = S(31.4);
+  S rate_gate2_ = S(0), still_gate2_ = S(0);  ///< rate_gate and a tenth of it, squared
   Vec3<S> accel_f_ = Vec3<S>::Zero(), accel_rate_ = Vec3<S>::Zero();
   S accel_norm_fast_ = S(0);
   Phase phase_ = Phase::calibrating;
@@ -522,7 +533,7 @@ template <typename S> class AttitudeEstimator {
   Vec3<S> ripple_mean_ = Vec3<S>::Zero();  ///< that mean, in {t} [m/s^2]
   bool have_time_ = false;
   bool accel_used_ = false;
-  bool aided_ = false, aid_accepted_ = false;
+  bool aided_ = false, aid_accepted_ = false, commanded_turn_ = false;
   AidBin bins_[kAidBins] = {};
   std::int64_t last_bin_ = 0;
   hal::TimeNs aid_from_ns_ = 0;  ///< the last aid()'s window start (with a pending one: the earlier)
@@ -590,6 +601,9 @@ template <typename S, int N> class BaseEstimator {
     lag_ns_ = hal::TimeNs(std::int32_t((lag < S(1) ? lag : S(1)) * S(1e9) + S(0.5)));
     af_ = two_pi * c.base_accel_filter_hz;
     dt_ = S(1) / rate_hz;
+    wf2_ = wf_ * wf_;
+    wd2_ = S(2) * kZeta * wf_;
+    ka_ = af_ * dt_ / (S(1) + af_ * dt_);
     gravity_ = c.gravity;
     reset();
   }
@@ -626,11 +640,10 @@ template <typename S, int N> class BaseEstimator {
     flush_tiny<S, 3>(w_in_);
     flush_tiny<S, N>(qd_in_);
     // State-variable filter: x1' = x2, x2' = wf^2 (u - x1) - 2 zeta wf x2 (semi-implicit Euler).
-    const S z = kZeta;
-    w_dot_ += dt_ * (wf_ * wf_ * (w_in_ - w_f_) - S(2) * z * wf_ * w_dot_);
+    w_dot_ += dt_ * (wf2_ * (w_in_ - w_f_) - wd2_ * w_dot_);
     w_f_ += dt_ * w_dot_;
     // The same filter on the joint rates: qdd lags as omega_0-dot does.
-    qdd_ += dt_ * (wf_ * wf_ * (qd_in_ - qd_f_) - S(2) * z * wf_ * qdd_);
+    qdd_ += dt_ * (wf2_ * (qd_in_ - qd_f_) - wd2_ * qdd_);
     qd_f_ += dt_ * qdd_;
     flush_tiny<S, 3>(w_dot_);
     flush_tiny<S, 3>(w_f_);
@@ -646,8 +659,7 @@ template <typename S, int N> class BaseEstimator {
     } else {
       const Vec3<S> g(S(0), S(0), -gravity_);
       a0 = mul<S>(R_t, specific_force) + g - lever_;
-      const S k = af_ * dt_ / (S(1) + af_ * dt_);
-      accel_ += k * (a0 - accel_);
+      accel_ += ka_ * (a0 - accel_);
       flush_tiny<S, 3>(accel_);
     }
     motion_.pose.R = R0;
@@ -670,6 +682,7 @@ template <typename S, int N> class BaseEstimator {
  private:
   static constexpr S kZeta = S(kDifferentiatorZeta);  ///< the differentiators' damping
   S wf_ = S(1), af_ = S(0), dt_ = S(0.001), gravity_ = S(9.81), kpf_ = S(1);
+  S wf2_ = S(1), wd2_ = S(2), ka_ = S(0);  ///< wf^2, 2 zeta wf, the acceleration low-pass's gain
   Vec3<S> w_in_ = Vec3<S>::Zero();  // the differentiators' low-passed inputs
   VecN<S, N> qd_in_ = VecN<S, N>::Zero();
   hal::TimeNs lag_ns_ = 0;

@@ -37,6 +37,18 @@ std::string stepped_note(const sil::RunResult& r, const sil::Scenario& sc) {
 }
 
 void print_table(const sil::RunResult& r, const sil::Scenario& sc, std::ostream& o) {
+  // Each table starts from the stream's defaults (the second of --compare printed 1e+03 Hz with
+  // the first's precision) and leaves them as it found them.
+  struct Restore {
+    std::ostream& o;
+    std::ios::fmtflags flags;
+    std::streamsize precision;
+    ~Restore() {
+      o.flags(flags);
+      o.precision(precision);
+    }
+  } restore{o, o.flags(), o.precision()};
+  o << std::defaultfloat << std::setprecision(6);
   o << "scenario  " << r.scenario << "  (" << sc.file << ")\n";
   o << "model     " << r.model << ", " << r.joints << " joints\n";
   o << "loop      " << r.rate_law << ", " << r.scalar << ", " << (r.can ? r.can->control_hz : sc.control_hz) << " Hz control, " << sc.plant_hz

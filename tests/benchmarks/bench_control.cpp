@@ -68,7 +68,8 @@ template <typename S> void BM_Tick(benchmark::State& state) {
 }
 
 // The plant at its defaults (RK4 at 8 kHz, the IMU at 1 kHz) with the loop closed through the
-// HAL (control::ControlLoop), run untimed for 4 s and until the loop has been active 0.5 s.
+// HAL (control::ControlLoop), run untimed through the start-up (calibration, levelling and its
+// probe) and 1 s more: the figures are the working state's, holding against the vibration.
 template <typename S> struct ClosedLoop {
   const Model<S, 3> m = model().template cast<S>();
   sim::PlantSimulation<S, 3> plant;
@@ -95,10 +96,11 @@ template <typename S> struct ClosedLoop {
     error = ctl.configure(cfg, m);
     if (error) return;
     ctl.start();
-    int settled = -1;
-    for (int k = 0; k < 20'000 && (k < 4000 || settled < 500); ++k) {
+    int settled = -1, level = 0;
+    for (int k = 0; k < 30'000 && (k < 4000 || settled < 500 || level < 1000); ++k) {
       step();
       if (ctl.state() == hal::Lifecycle::active) ++settled;
+      level = ctl.estimator().levelling() || !ctl.estimator().ready() ? 0 : level + 1;
     }
     if (ctl.state() != hal::Lifecycle::active) {
       message = std::string("the closed loop is not active after ") + std::to_string(double(plant.now_ns()) * 1e-9) +

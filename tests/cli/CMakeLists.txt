@@ -45,7 +45,14 @@ if(TARGET gimbal)
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};--plot;/nonexistent/x.png"
                    -DSTATUS=3 "-DSTDERR=gimbal sim: cannot write the plot /nonexistent/x.png: the directory /nonexistent does not exist"
                    -P ${_expect})
-  set_tests_properties(sim_cli_stdout_full sim_cli_plot_unwritable PROPERTIES LABELS cli)
+  # --compare prints two tables, the second as plainly as the first (it took the first's
+  # precision and printed "1e+03 Hz control").
+  add_test(NAME sim_cli_compare_tables
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:gimbal>;sim;--scenario;${_scn};--compare;--no-progress"
+                   -DSTATUS=0 "-DSTDERR=^$"
+                   "-DSTDOUT=loop      computed_torque, double, 500 Hz control, 1000 Hz plant.*loop      pid_only, double, 500 Hz control, 1000 Hz plant"
+                   "-DNOT_STDOUT=e\\+0" -P ${_expect})
+  set_tests_properties(sim_cli_stdout_full sim_cli_plot_unwritable sim_cli_compare_tables PROPERTIES LABELS cli)
 endif()
 
 # `gimbal sim`: contradictory options are refused (exit status 2), not resolved silently.

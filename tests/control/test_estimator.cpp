@@ -601,6 +601,43 @@ TYPED_TEST(EstimatorTest, LevellingOutlastsTheCamerasOwnTurnButNotTheRotors) {
   }
 }
 
+// A commanded turn's first milliseconds: the camera's acceleration on its lever arm rings in the
+// accelerometer before the gyro shows the turn (its rate still below a tenth of rate_gate). The
+// loop flags its reference's motion (set_commanded_turn), and the levelling takes that ring for
+// the camera's own; unflagged it ends the levelling, as the computed-torque law's sharp start of
+// the probe's return did on random models (docs/performance.md, session 17). The flag lifted,
+// rotors still end it.
+TYPED_TEST(EstimatorTest, LevellingOutlastsACommandedTurnsStart) {
+  using S = TypeParam;
+  const auto turned = [](double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); };
+  const double two_pi = 2 * 3.14159265358979;
+  for (const bool flagged : {false, true}) {
+    std::int64_t t = 0;
+    AttitudeEstimator<S> est = calibrated_at<S>(turned(0), t);
+    ASSERT_TRUE(est.levelling());
+    double angle = 0;
+    int ended = -1;
+    for (int k = 1; k <= 2000 && ended < 0; ++k) {
+      const bool starting = k > 600 && k <= 620;  // after 0.6 s still: past the 0.5 s ring wait
+      const double rate = starting ? 0.004 * (k - 600) : 0.0;  // at most 0.08 rad/s
+      angle += rate * 1e-3;
+      Vec3<double> f = Vec3<double>::Zero();  // world frame
+      if (starting) f.x() = 2.0 * std::sin(two_pi * 150 * k * 1e-3);
+      if (k > 1500) f.x() += 1.0 * std::sin(two_pi * 120 * k * 1e-3);  // rotors
+      est.set_commanded_turn(flagged && starting);
+      est.update(sample<S>(turned(angle), Vec3<double>(0, rate, 0), t += kMs, Vec3<double>::Zero(), f));
+      if (!est.levelling()) ended = k;
+    }
+    if (flagged) {
+      EXPECT_GT(ended, 1500) << "not before the rotors";
+      EXPECT_LT(ended, 1600) << "the rotors end it";
+    } else {
+      EXPECT_GT(ended, 600);
+      EXPECT_LE(ended, 620) << "the unflagged ring ends it";
+    }
+  }
+}
+
 TYPED_TEST(EstimatorTest, LearnsAGyroBiasThatAppearsAfterCalibration) {
   using S = TypeParam;
   AttitudeEstimator<S> est;
