@@ -122,6 +122,13 @@ template <typename S, int N> class Controller {
       }
     }
     const bool active = state_ == hal::Lifecycle::active;
+    if (active) {
+      if (setpoint_.recentering()) {
+        recenter_path();  // (borrows data_ before this tick's kinematics)
+      } else {
+        path_on_ = false;
+      }
+    }
     const FaultReason cause = supervisor_.check(in.now_ns, in.imu, in.imu_new, in.joints, out_.pointing_error, active);
 
     // Estimate (eq 100-102).
@@ -297,12 +304,51 @@ template <typename S, int N> class Controller {
     state_ = hal::Lifecycle::active;
   }
 
-  /// The start's recenter (and the probe's return): to the zero pose, then start_mode.
+  /// The start's recenter (and the probe's return): to the zero pose, then start_mode. Called in
+  /// the tick, after its kinematics: the path starts at this tick's pose.
   void recenter_to_start_mode() {
     Command<S> c;
     c.mode = Mode::recenter;
     c.after_recenter = config_.start_mode;
     setpoint_.command(c);
+    begin_recenter_path();
+    setpoint_.set_recenter_pose(data_.tool.R, path_q_ == path_target_);  // this tick's pose: R_{0t}(q_)
+  }
+
+  /// A recenter moves along the joints: its goal is the vehicle's attitude times the tool's pose
+  /// at joint angles that go from where it began straight to zero (a joint without limits to its
+  /// nearest whole turn), at the slew's rate and acceleration on the farthest joint. The shortest
+  /// turn of the camera, from a far pose (an unpowered gimbal at rest on its stops), can drive a
+  /// limited joint past its limit on the way.
+  [[gnu::cold]] void begin_recenter_path() {
+    path_q_ = q_;
+    for (int i = 0; i < N; ++i) {
+      const S l = model_.lower(i), u = model_.upper(i), two_pi = S(6.283185307179586);
+      const S turns = q_(i) / two_pi;  // (no libm round on the MCU; beyond 1e9 turns, stay)
+      path_target_(i) = u - l < S(1e9)            ? (S(0) < l ? l : (S(0) > u ? u : S(0)))
+                        : !(std::abs(turns) < S(1e9)) ? q_(i)
+                                                      : two_pi * S(std::int32_t(turns >= S(0) ? turns + S(0.5) : turns - S(0.5)));
+    }
+    path_speed_ = S(0);
+    path_on_ = true;
+  }
+  /// One tick of the recenter's path (at the tick's start, while active and recentering; it
+  /// borrows data_ before the tick's kinematics).
+  [[gnu::cold]] void recenter_path() {
+    if (setpoint_.recenter_pending() || !path_on_) begin_recenter_path();
+    const VecN<S, N> d = path_target_ - path_q_;
+    const S left = d.cwiseAbs().maxCoeff(), a = config_.setpoint.max_acceleration;
+    bool arrived = true;
+    if (left > S(0)) {
+      S v = path_speed_ + a * dt_;
+      v = v < config_.setpoint.max_rate ? v : config_.setpoint.max_rate;
+      const S brake = std::sqrt(S(2) * a * left);
+      path_speed_ = v < brake ? v : brake;
+      const S step = path_speed_ * dt_;
+      arrived = step >= left;
+      path_q_ = arrived ? path_target_ : VecN<S, N>(path_q_ + d * (step / left));
+    }
+    setpoint_.set_recenter_pose(forward_kinematics<S, N>(model_, data_, path_q_).R, arrived);
   }
 
   /// The start-up probe (docs/tuning.md, "Accelerometer bias"): the start's recenter turns the
@@ -447,6 +493,10 @@ template <typename S, int N> class Controller {
   hal::Lifecycle state_ = hal::Lifecycle::inactive;
   FaultReason reason_ = FaultReason::none;
   hal::TimeNs clear_since_ = -1, last_now_ = 0, last_vehicle_ns_ = 0;
+  // The recenter's path along the joints (begin_recenter_path).
+  VecN<S, N> path_q_ = VecN<S, N>::Zero(), path_target_ = VecN<S, N>::Zero();
+  S path_speed_ = S(0);  ///< the farthest joint's speed along the path [rad/s]
+  bool path_on_ = false;
   enum class Probe : std::uint8_t { off, home, away, back };
   static constexpr hal::TimeNs kProbeHoldNs = 800'000'000;  ///< each probe pose held still this long
   Probe probe_ = Probe::off;

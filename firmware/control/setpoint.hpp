@@ -59,7 +59,22 @@ template <typename S> class SetpointGenerator {
 
   /// H = R_{0t}(0), the tool's orientation in the base frame at zero joint angles. The camera
   /// frame of the commands is R_t H^T: an angle goal Q (world) is the tool orientation Q H.
-  void set_home(const Mat3<S>& H) { home_ = H; }
+  void set_home(const Mat3<S>& H) {
+    home_ = H;
+    recenter_pose_ = H;
+  }
+
+  /// The recenter's goal along the joints (Controller): the tool's pose on the vehicle, R_{0t}(q),
+  /// at the joint angles of this tick's point of the path to zero, and whether the path has
+  /// arrived (the recenter ends only then). Without a path the recenter's goal is the zero pose
+  /// itself, H.
+  void set_recenter_pose(const Mat3<S>& pose, bool arrived) {
+    recenter_pose_ = pose;
+    recenter_arrived_ = arrived;
+  }
+  /// A recenter runs, or is queued for the next step.
+  bool recentering() const { return mode_ == Mode::recenter || (has_pending_ && pending_.mode == Mode::recenter); }
+  bool recenter_pending() const { return has_pending_ && pending_.mode == Mode::recenter; }
 
   /// Start from the current tool orientation at rest (on activation).
   void reset(const Mat3<S>& R_tool, const Mat3<S>& R_vehicle) {
@@ -122,12 +137,13 @@ template <typename S> class SetpointGenerator {
         }
         break;
       case Mode::recenter:
-        goal_ = mul<S>(R_vehicle, home_);  // R_0 R_{0t}(0): the tool's pose at zero joint angles
+        // R_0 R_{0t}(q_path): the tool's pose at zero joint angles at the path's end.
+        goal_ = mul<S>(R_vehicle, recenter_pose_);
         goal_rate = w_vehicle_world;
         break;
     }
     slew(goal_rate, tau);
-    if (mode_ == Mode::recenter && so3::log<S>(Mat3<S>(goal_ * ref_.R.transpose())).norm() < config_.recenter_tolerance &&
+    if (mode_ == Mode::recenter && recenter_arrived_ && so3::log<S>(Mat3<S>(goal_ * ref_.R.transpose())).norm() < config_.recenter_tolerance &&
         ref_.rate.norm() < S(0.05)) {
       command_.mode = command_.after_recenter;
       enter(command_.mode, ref_.R, R_vehicle);
@@ -229,6 +245,8 @@ template <typename S> class SetpointGenerator {
   Mode mode_ = Mode::lock;
   Reference<S> ref_{};
   Mat3<S> home_ = Mat3<S>::Identity();  // H, set_home
+  Mat3<S> recenter_pose_ = Mat3<S>::Identity();  // set_recenter_pose
+  bool recenter_arrived_ = true;
   Mat3<S> goal_ = Mat3<S>::Identity(), entry_ = Mat3<S>::Identity(), offset_ = Mat3<S>::Identity();
   S entry_heading_ = S(0), entry_elevation_ = S(0), follow_heading_ = S(0), follow_elevation_ = S(0);
 };

@@ -254,6 +254,30 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
   EXPECT_LT((p.plant->q() - q0).cwiseAbs().maxCoeff(), 1e-7) << "rad";
 }
 
+// The start's recenter moves along the joints. The shipped model with a yaw limited to +-3 rad,
+// at rest against that stop with roll and pitch far round (-172, -23, 78 deg): the shortest turn
+// of the camera to the zero pose, which the recenter took before, pressed the yaw into its stop
+// and drove roll and pitch into theirs, and the supervisor faulted (runaway) 0.5 s after the
+// activation; each joint straight to zero is within its limits all the way.
+TEST(Runner, TheStartsRecenterFromAFarPoseStaysWithinTheJointLimits) {
+  std::string urdf = read_text(kModel);
+  const std::string yaw = "<joint name=\"yaw_joint\" type=\"continuous\">", limit = "<limit effort=\"0.8\" velocity=\"15.0\"/>";
+  ASSERT_NE(urdf.find(yaw), std::string::npos);
+  ASSERT_NE(urdf.find(limit), std::string::npos);
+  urdf.replace(urdf.find(yaw), yaw.size(), "<joint name=\"yaw_joint\" type=\"revolute\">");
+  urdf.replace(urdf.find(limit), limit.size(), "<limit lower=\"-3\" upper=\"3\" effort=\"0.8\" velocity=\"15.0\"/>");
+  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_limited_yaw_test.urdf").string();
+  std::ofstream(path) << urdf;
+  const sil::Scenario sc = sil::parse_scenario(
+      "model = \"" + path + "\"\nduration = 1.0\nstartup = 8.0\ninitial_joints_deg = [-170, 40, 110]\n", "far.toml");
+  const sil::RunResult r = sil::run_scenario(sc, {});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.final_state, "active") << r.final_reason;
+  EXPECT_EQ(r.events.size(), 1u) << "no fault: " << r.events.back().reason << " at " << r.events.back().t;
+  EXPECT_LT(r.error.max, 0.05) << "deg";
+  std::printf("recentered from (-172, -23, 78) deg: peak %.4f deg\n", r.error.max);
+}
+
 // A 2-axis (roll, tilt) gimbal: the shipped model with its yaw joint fixed. The vehicle turns
 // through 240 deg (120 deg/s for 2 s) in lock: the camera cannot follow in heading, so the loop
 // lets the heading go with the vehicle (Controller::follow_unreachable) and holds roll and tilt.
