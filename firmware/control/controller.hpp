@@ -149,7 +149,7 @@ template <typename S, int N> class Controller {
         sample_ns_ = imu.timestamp_ns;
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
-      estimator_.set_commanded_turn(state_ == hal::Lifecycle::active && reference_turns());
+      estimator_.set_commanded_turn(active && reference_turns());
       estimator_.update(imu, Vec3<S>::Zero(), data_.tool.R);
       if (in.imu.valid && in.imu.accel.allFinite()) accel_ = in.imu.accel;
     }
@@ -325,7 +325,7 @@ template <typename S, int N> class Controller {
     for (int i = 0; i < N; ++i) {
       const S l = model_.lower(i), u = model_.upper(i), two_pi = S(6.283185307179586);
       const S turns = q_(i) / two_pi;  // (no libm round on the MCU; beyond 1e9 turns, stay)
-      path_target_(i) = u - l < S(1e9)            ? (S(0) < l ? l : (S(0) > u ? u : S(0)))
+      path_target_(i) = model_.limited(i)             ? (S(0) < l ? l : (S(0) > u ? u : S(0)))
                         : !(std::abs(turns) < S(1e9)) ? q_(i)
                                                       : two_pi * S(std::int32_t(turns >= S(0) ? turns + S(0.5) : turns - S(0.5)));
     }

@@ -18,11 +18,11 @@ namespace gimbal::control {
 template <typename S, int N> inline VecN<S, N> joint_limit_weights(const Model<S, N>& model, const VecN<S, N>& q) {
   VecN<S, N> w;
   for (int i = 0; i < N; ++i) {
-    const S l = model.lower(i), u = model.upper(i);
-    if (!(u - l < S(1e9))) {  // no limits
-      w(i) = S(0.1);
+    if (!model.limited(i)) {
+      w(i) = S(0.1);  // no limits
       continue;
     }
+    const S l = model.lower(i), u = model.upper(i);
     const S r = u - l, eps = S(1e-3) * r;
     const S du = u - q(i) > eps ? u - q(i) : eps, dl = q(i) - l > eps ? q(i) - l : eps;
     w(i) = S(1) + r * r * std::abs(S(2) * q(i) - u - l) / (S(4) * du * du * dl * dl);

@@ -73,7 +73,7 @@ template <typename S> class SetpointGenerator {
     recenter_arrived_ = arrived;
   }
   /// A recenter runs, or is queued for the next step.
-  bool recentering() const { return mode_ == Mode::recenter || (has_pending_ && pending_.mode == Mode::recenter); }
+  bool recentering() const { return mode_ == Mode::recenter || recenter_pending(); }
   bool recenter_pending() const { return has_pending_ && pending_.mode == Mode::recenter; }
 
   /// Start from the current tool orientation at rest (on activation).

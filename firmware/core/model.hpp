@@ -56,6 +56,9 @@ template <typename S, int N> struct Model {
   VecN<S, N> upper = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
   VecN<S, N> velocity_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
   VecN<S, N> effort_limit = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
+  /// Whether joint i has limits: a continuous joint's are infinite (limits 1e9 rad apart or more
+  /// count as none).
+  bool limited(int i) const { return upper(i) - lower(i) < S(1e9); }
 
   /// \name Derived constants, written by finalize() from the parameters above
   /// (quiet NaN until then, so an unfinalised model poisons every result).

@@ -54,6 +54,9 @@ template <typename S> double angle_between(const Mat3<S>& a, const Mat3<double>&
   return so3::log<double>(Mat3<double>(a.template cast<double>().transpose() * b)).norm();
 }
 
+/// The camera turned by a about y (the levelling tests' turns).
+Mat3<double> turned(double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); }
+
 /// The default configuration with a 0.2 s calibration, calibrated at rest in pose R: returns
 /// with the estimator ready (levelling), t at its last sample.
 template <typename S> AttitudeEstimator<S> calibrated_at(const Mat3<double>& R, std::int64_t& t) {
@@ -575,7 +578,6 @@ TYPED_TEST(EstimatorTest, HeadingAlignmentTakesNoTiltForHeading) {
 // ringing. A rotor vibration that starts later still ends it within the wait.
 TYPED_TEST(EstimatorTest, LevellingOutlastsTheCamerasOwnTurnButNotTheRotors) {
   using S = TypeParam;
-  const auto turned = [](double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); };
   for (const bool rotors : {false, true}) {
     std::int64_t t = 0;
     AttitudeEstimator<S> est = calibrated_at<S>(turned(0), t);
@@ -609,7 +611,6 @@ TYPED_TEST(EstimatorTest, LevellingOutlastsTheCamerasOwnTurnButNotTheRotors) {
 // rotors still end it.
 TYPED_TEST(EstimatorTest, LevellingOutlastsACommandedTurnsStart) {
   using S = TypeParam;
-  const auto turned = [](double a) { return Eigen::AngleAxisd(a, Vec3<double>::UnitY()).toRotationMatrix(); };
   const double two_pi = 2 * 3.14159265358979;
   for (const bool flagged : {false, true}) {
     std::int64_t t = 0;

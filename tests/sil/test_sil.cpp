@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -27,6 +28,23 @@ std::string read_text(const std::string& path) {
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+/// The shipped model with each {from, to} edit made (each must occur in it), written to a
+/// temporary file of that name: its path, or "" with a test failure when an edit does not apply.
+std::string edited_model(const std::string& name, const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::string urdf = read_text(kModel);
+  for (const auto& [from, to] : edits) {
+    const auto at = urdf.find(from);
+    if (at == std::string::npos) {
+      ADD_FAILURE() << "not in " << kModel << ": " << from;
+      return "";
+    }
+    urdf.replace(at, from.size(), to);
+  }
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path) << urdf;
+  return path;
 }
 
 std::string base_scenario() {
@@ -260,14 +278,11 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
 // and drove roll and pitch into theirs, and the supervisor faulted (runaway) 0.5 s after the
 // activation; each joint straight to zero is within its limits all the way.
 TEST(Runner, TheStartsRecenterFromAFarPoseStaysWithinTheJointLimits) {
-  std::string urdf = read_text(kModel);
-  const std::string yaw = "<joint name=\"yaw_joint\" type=\"continuous\">", limit = "<limit effort=\"0.8\" velocity=\"15.0\"/>";
-  ASSERT_NE(urdf.find(yaw), std::string::npos);
-  ASSERT_NE(urdf.find(limit), std::string::npos);
-  urdf.replace(urdf.find(yaw), yaw.size(), "<joint name=\"yaw_joint\" type=\"revolute\">");
-  urdf.replace(urdf.find(limit), limit.size(), "<limit lower=\"-3\" upper=\"3\" effort=\"0.8\" velocity=\"15.0\"/>");
-  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_limited_yaw_test.urdf").string();
-  std::ofstream(path) << urdf;
+  const std::string path = edited_model(
+      "gimbal_limited_yaw_test.urdf",
+      {{"<joint name=\"yaw_joint\" type=\"continuous\">", "<joint name=\"yaw_joint\" type=\"revolute\">"},
+       {"<limit effort=\"0.8\" velocity=\"15.0\"/>", "<limit lower=\"-3\" upper=\"3\" effort=\"0.8\" velocity=\"15.0\"/>"}});
+  ASSERT_FALSE(path.empty());
   const sil::Scenario sc = sil::parse_scenario(
       "model = \"" + path + "\"\nduration = 1.0\nstartup = 8.0\ninitial_joints_deg = [-170, 40, 110]\n", "far.toml");
   const sil::RunResult r = sil::run_scenario(sc, {});
@@ -285,12 +300,9 @@ TEST(Runner, TheStartsRecenterFromAFarPoseStaysWithinTheJointLimits) {
 // 1.6 s and the camera fell.
 #ifndef GIMBAL_SANITIZED_BUILD  // the sanitised build runs 3-axis models only (CI time)
 TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
-  std::string urdf = read_text(kModel);
-  const std::string yaw = "<joint name=\"yaw_joint\" type=\"continuous\">";
-  ASSERT_NE(urdf.find(yaw), std::string::npos);
-  urdf.replace(urdf.find(yaw), yaw.size(), "<joint name=\"yaw_joint\" type=\"fixed\">");
-  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_rp2_test.urdf").string();
-  std::ofstream(path) << urdf;
+  const std::string path = edited_model(
+      "gimbal_rp2_test.urdf", {{"<joint name=\"yaw_joint\" type=\"continuous\">", "<joint name=\"yaw_joint\" type=\"fixed\">"}});
+  ASSERT_FALSE(path.empty());
   const sil::Scenario sc = sil::parse_scenario(
       "model = \"" + path + "\"\nduration = 3.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n"
       "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 2.0\nramp = 0.3\namplitude = 120\n",
@@ -320,14 +332,12 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
 // taken as the optical frame's orientation: the first one was 90 deg off and faulted (runaway).
 // The start-up probe is off: with exact sensors its turn's direction is a tie either way.
 TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
-  std::string urdf = read_text(kModel);
-  ASSERT_NE(urdf.find("</robot>"), std::string::npos);
-  urdf.replace(urdf.find("</robot>"), 8,
-               "<joint name=\"optical_joint\" type=\"fixed\"><parent link=\"camera_link\"/>"
-               "<child link=\"camera_optical\"/><origin xyz=\"0 0 0\" rpy=\"-1.5707963267948966 0 "
-               "-1.5707963267948966\"/></joint><link name=\"camera_optical\"/></robot>");
-  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_optical_test.urdf").string();
-  std::ofstream(path) << urdf;
+  const std::string path = edited_model(
+      "gimbal_optical_test.urdf",
+      {{"</robot>", "<joint name=\"optical_joint\" type=\"fixed\"><parent link=\"camera_link\"/>"
+                    "<child link=\"camera_optical\"/><origin xyz=\"0 0 0\" rpy=\"-1.5707963267948966 0 "
+                    "-1.5707963267948966\"/></joint><link name=\"camera_optical\"/></robot>"}});
+  ASSERT_FALSE(path.empty());
   const std::string rest =
       "duration = 8.0\nstartup = 6.0\nseed = 5\n[controller]\nbias_probe_deg = 0\n[mismatch]\ninertia = 0.0\n"
       "[imu]\ngyro_noise_density_dps = 0\ngyro_bias_sigma_dps = 0\naccel_noise_density_ug = 0\naccel_bias_sigma = 0\n"
@@ -365,15 +375,13 @@ TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
 // runaway fault on this seed (now 0.034; 16 seeds: mean peak 0.049 deg, worst 0.12, 5.6 before,
 // docs/performance.md).
 TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
-  std::string urdf = read_text(kModel);
   const std::string roll = "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.6\"";
   const std::string pitch = "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.4\"";
-  ASSERT_NE(urdf.find(roll), std::string::npos);
-  ASSERT_NE(urdf.find(pitch), std::string::npos);
-  urdf.replace(urdf.find(roll), roll.size(), "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.6\"");
-  urdf.replace(urdf.find(pitch), pitch.size(), "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.4\"");
-  const std::string path = (std::filesystem::temp_directory_path() / "gimbal_ypr_test.urdf").string();
-  std::ofstream(path) << urdf;
+  const std::string path = edited_model(
+      "gimbal_ypr_test.urdf",
+      {{roll, "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.6\""},
+       {pitch, "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.4\""}});
+  ASSERT_FALSE(path.empty());
   std::string toml = read_text(kSource + "/sim/scenarios/lookdown_pan.toml");
   toml.replace(toml.find("model = \"../models/gimbal_yrp.urdf\""), std::string("model = \"../models/gimbal_yrp.urdf\"").size(),
                "model = \"" + path + "\"");
