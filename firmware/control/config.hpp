@@ -155,7 +155,7 @@ template <typename S, int N> struct ControllerConfig {
   VecN<S, N> torque_limit = VecN<S, N>::Constant(S(1.5));
   S max_pose_rate = S(6.0);          ///< |K e_R| is clamped to this [rad/s]
   S max_integral_accel = S(200.0);   ///< |Ki int e_w| clamp [rad/s^2]
-  S jacobian_damping = S(0.05);      ///< damped inverse: lambda_max in J^T (J J^T + lambda^2 I)^-1
+  S jacobian_damping = S(0.1);       ///< damped inverse: lambda_max in J^T (J J^T + lambda^2 I)^-1
   S jacobian_threshold = S(0.15);    ///< ... applied when sqrt(det(J J^T)) falls below this
   S null_space_damping = S(5.0);     ///< joint-rate damping in the null space of J_omega (N > 3, or near a singularity) [1/s]
   bool angular_accel_feedforward = true;  ///< use the reference's omega-dot (the seed assumes it zero)

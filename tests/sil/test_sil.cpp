@@ -366,32 +366,54 @@ TEST(Runner, ACameraFrameWithOtherAxesMakesTheSameRun) {
   }
 }
 
-// A yaw-pitch-roll gimbal (the shipped model with its inner two axes swapped: joint 2 pitches,
-// joint 3 rolls) running lookdown_pan: looking straight down its yaw and roll axes are one (gimbal
-// lock, a true singularity of J_omega here, not only of Euler angles). The lighter continuous
-// yaw takes the pan, the null-space joint rates are damped and the integral takes only the
-// reachable error. Before: the least-norm split turned the roll into its stops, the unreachable
-// error wound up the integral and whipped yaw and roll against each other, 27.7 deg and a
-// runaway fault on this seed (now 0.034; 16 seeds: mean peak 0.049 deg, worst 0.12, 5.6 before,
-// docs/performance.md).
-TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
-  const std::string roll = "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.6\"";
-  const std::string pitch = "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.4\"";
-  const std::string path = edited_model(
-      "gimbal_ypr_test.urdf",
-      {{roll, "<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"2.0943951023931957\" effort=\"0.6\""},
-       {pitch, "<axis xyz=\"1 0 0\"/>\n    <limit lower=\"-0.78539816339744828\" upper=\"0.78539816339744828\" effort=\"0.4\""}});
-  ASSERT_FALSE(path.empty());
+/// lookdown_pan (seed 8) on the shipped model made yaw-pitch-roll (its inner two axes swapped:
+/// joint 2 pitches, joint 3 rolls), the yaw's and the roll's axes as given.
+sil::RunResult ypr_lookdown(const std::string& name, const std::string& yaw_axis, const std::string& roll_axis) {
+  const std::string lim = "\n    <limit lower=\"-0.78539816339744828\" upper=\"";
+  const std::string roll = "<axis xyz=\"1 0 0\"/>" + lim + "0.78539816339744828\" effort=\"0.6\"";
+  const std::string pitch = "<axis xyz=\"0 1 0\"/>" + lim + "2.0943951023931957\" effort=\"0.4\"";
+  const std::string path = edited_model(name + ".urdf", {{"<axis xyz=\"0 0 1\"/>", "<axis xyz=\"" + yaw_axis + "\"/>"},
+                                                        {roll, "<axis xyz=\"0 1 0\"/>" + lim + "2.0943951023931957\" effort=\"0.6\""},
+                                                        {pitch, "<axis xyz=\"" + roll_axis + "\"/>" + lim + "0.78539816339744828\" effort=\"0.4\""}});
+  if (path.empty()) return {};
   std::string toml = read_text(kSource + "/sim/scenarios/lookdown_pan.toml");
-  toml.replace(toml.find("model = \"../models/gimbal_yrp.urdf\""), std::string("model = \"../models/gimbal_yrp.urdf\"").size(),
-               "model = \"" + path + "\"");
+  const std::string model = "model = \"../models/gimbal_yrp.urdf\"";
+  toml.replace(toml.find(model), model.size(), "model = \"" + path + "\"");
   toml.replace(toml.find("seed = 4"), 8, "seed = 8");
-  const sil::RunResult r = sil::run_scenario(sil::parse_scenario(toml, "ypr_lookdown.toml"), {});
+  const sil::RunResult r = sil::run_scenario(sil::parse_scenario(toml, name + ".toml"), {});
   std::filesystem::remove(path);
+  return r;
+}
+
+// A yaw-pitch-roll gimbal running lookdown_pan: looking straight down its yaw and roll axes are
+// one (gimbal lock, a true singularity of J_omega here, not only of Euler angles). The lighter
+// continuous yaw takes the pan, the null-space joint rates are damped and the integral takes only
+// the reachable error. Before: the least-norm split turned the roll into its stops, the
+// unreachable error wound up the integral and whipped yaw and roll against each other, 27.7 deg
+// and a runaway fault on this seed (now 0.031; 16 seeds: mean peak 0.049 deg, worst 0.08, 5.6
+// before, docs/performance.md).
+TEST(Runner, AYawPitchRollGimbalPansLookingStraightDown) {
+  const sil::RunResult r = ypr_lookdown("gimbal_ypr_test", "0 0 1", "1 0 0");
   EXPECT_EQ(r.final_state, "active") << r.final_reason;
   EXPECT_EQ(r.events.size(), 1u) << "no fault";
   EXPECT_LT(r.error.max, 0.15) << "deg";
   std::printf("yaw-pitch-roll, looking down: peak %.4f deg (estimate %.4f)\n", r.error.max, r.estimate_error.max);
+}
+
+// The same gimbal with its yaw axis 2 deg off the base's z (towards x) and its roll axis 2 deg
+// off its link's x (towards y): looking straight down, yaw and roll are then near-parallel but
+// not parallel, and the look-down's slew and the pan about the vertical need a little of the
+// direction the pair has nearly lost (about 1/30 of the joints' rate), which a limited roll cannot
+// give for long. With the inverse damped at most 0.05 the split between yaw and roll ran away in
+// the last degrees of the look-down (joint rates past their limit, a runaway fault at 0.77 s);
+// damped at most 0.1 (the default: a joint rate of at most 5x the lost direction's) the loop stays
+// active, its error what the geometry allows (4.8 deg on this seed).
+TEST(Runner, AYawPitchRollGimbalWithMisalignedAxesLooksDownWithoutAFault) {
+  const sil::RunResult r = ypr_lookdown("gimbal_ypr_misaligned_test", "0.0349 0 0.99939", "0.99939 0.0349 0");
+  EXPECT_EQ(r.final_state, "active") << r.final_reason;
+  EXPECT_EQ(r.events.size(), 1u) << "no fault";
+  EXPECT_LT(r.error.max, 8.0) << "deg";
+  std::printf("yaw-pitch-roll, axes 2 deg off, looking down: peak %.4f deg\n", r.error.max);
 }
 
 TEST(Runner, ShippedScenariosMeetTheirExpectations) {
