@@ -85,6 +85,37 @@ template <typename S, int N> struct Model {
   Mat3<S> base_rotational_inertia = Mat3<S>::Constant(std::numeric_limits<S>::quiet_NaN());
   /// @}
 
+  /// The number of parameters set_parameters() reads: base_inertia, home[i] (R, p), screw,
+  /// inertia, mass, tool (R, p), gravity, viscous, coulomb, lower, upper, velocity_limit,
+  /// effort_limit, in this order, each matrix in its storage (column-major) order.
+  static constexpr int parameter_count() { return 36 + 12 * N + 6 * N + 3 * N + N + 12 + 3 + 6 * N; }
+  /// Sets the parameters from one flat list (parameter_count() of them), then finalize()s: how
+  /// `gimbal model header` hands a model to a target that parses no files (on the Cortex-M4F a
+  /// table of constants and this loop cost a third of the code that sets each entry).
+  [[gnu::cold]] void set_parameters(const S* p) {
+    const auto take = [&p](auto& a) {
+      for (int i = 0; i < int(a.size()); ++i) a.data()[i] = *p++;
+    };
+    take(base_inertia);
+    for (SE3<S>& h : home) {
+      take(h.R);
+      take(h.p);
+    }
+    take(screw);
+    take(inertia);
+    take(mass);
+    take(tool.R);
+    take(tool.p);
+    take(gravity);
+    take(viscous);
+    take(coulomb);
+    take(lower);
+    take(upper);
+    take(velocity_limit);
+    take(effort_limit);
+    finalize();
+  }
+
   /// Computes the derived constants; call after setting or changing any parameter. (Cold: it
   /// runs at start-up, optimised for size.)
   [[gnu::cold]] void finalize() {

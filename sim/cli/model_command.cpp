@@ -28,10 +28,13 @@ std::string literal(double x) {
   return buf;
 }
 
-template <typename M> std::string comma_list(const M& a) {
+// One line of the parameter table: a matrix's entries in its storage (column-major) order, as
+// Model::set_parameters reads them, after a comment naming it.
+template <typename M> std::string table_line(const char* what, const M& a) {
   std::ostringstream s;
-  for (Eigen::Index r = 0; r < a.rows(); ++r)
-    for (Eigen::Index c = 0; c < a.cols(); ++c) s << (r + c == 0 ? "" : ", ") << literal(a(r, c));
+  s << "      // " << what << "\n     ";
+  for (Eigen::Index i = 0; i < a.size(); ++i) s << (i > 0 && i % 6 == 0 ? "\n      " : " ") << literal(a.data()[i]) << ",";
+  s << "\n";
   return s.str();
 }
 
@@ -61,7 +64,7 @@ std::string unusable_name(const std::string& name) {
   if (name.find("__") != std::string::npos ||
       (name.size() > 1 && name[0] == '_' && std::isupper(static_cast<unsigned char>(name[1]))))
     return "is reserved to the C++ implementation";
-  if (name == "S" || name == "Model" || name == "kInf") return "is a name the generated code uses";
+  if (name == "S" || name == "Model" || name == "kInf" || name == "kParameters") return "is a name the generated code uses";
   return "";
 }
 
@@ -93,29 +96,26 @@ template <int N> std::string header_for(const host::UrdfChain& chain, const std:
     << comment_text(chain.base_link) << ", tool " << comment_text(chain.tool_link) << ", " << N
     << " joints). Do not edit: regenerate.\n"
     << "#pragma once\n\n#include \"core/model.hpp\"\n\n#include <limits>\n\nnamespace gimbal::generated {\n\n"
-    << "/// The model's parameters as literals; finalize() derives the rest on the target.\n"
-    << "template <typename S> Model<S, " << N << "> " << name << "() {\n"
+    << "/// The model's parameters as a table, in Model::set_parameters' order; finalize() derives\n"
+    << "/// the rest on the target.\n"
+    << "template <typename S> [[gnu::cold]] Model<S, " << N << "> " << name << "() {\n"
     << "  [[maybe_unused]] constexpr S kInf = std::numeric_limits<S>::infinity();\n"
-    << "  Model<S, " << N << "> m;\n"
-    << "  m.base_inertia << " << comma_list(m.base_inertia) << ";\n";
+    << "  static constexpr S kParameters[] = {\n"
+    << table_line("base_inertia", m.base_inertia);
   for (int i = 0; i < N; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    o << "  m.home[" << i << "].R << " << comma_list(m.home[k].R) << ";\n"
-      << "  m.home[" << i << "].p << " << comma_list(m.home[k].p) << ";\n";
+    const std::string h = "home[" + std::to_string(i) + "]";
+    o << table_line((h + ".R").c_str(), m.home[k].R) << table_line((h + ".p").c_str(), m.home[k].p);
   }
-  o << "  m.screw << " << comma_list(m.screw) << ";\n"
-    << "  m.inertia << " << comma_list(m.inertia) << ";\n"
-    << "  m.mass << " << comma_list(m.mass) << ";\n"
-    << "  m.tool.R << " << comma_list(m.tool.R) << ";\n"
-    << "  m.tool.p << " << comma_list(m.tool.p) << ";\n"
-    << "  m.gravity << " << comma_list(m.gravity) << ";\n"
-    << "  m.viscous << " << comma_list(m.viscous) << ";\n"
-    << "  m.coulomb << " << comma_list(m.coulomb) << ";\n"
-    << "  m.lower << " << comma_list(m.lower) << ";\n"
-    << "  m.upper << " << comma_list(m.upper) << ";\n"
-    << "  m.velocity_limit << " << comma_list(m.velocity_limit) << ";\n"
-    << "  m.effort_limit << " << comma_list(m.effort_limit) << ";\n"
-    << "  m.finalize();\n  return m;\n}\n\n}  // namespace gimbal::generated\n";
+  o << table_line("screw", m.screw) << table_line("inertia", m.inertia) << table_line("mass", m.mass)
+    << table_line("tool.R", m.tool.R) << table_line("tool.p", m.tool.p) << table_line("gravity", m.gravity)
+    << table_line("viscous", m.viscous) << table_line("coulomb", m.coulomb) << table_line("lower", m.lower)
+    << table_line("upper", m.upper) << table_line("velocity_limit", m.velocity_limit)
+    << table_line("effort_limit", m.effort_limit) << "  };\n"
+    << "  static_assert(sizeof kParameters / sizeof kParameters[0] == Model<S, " << N
+    << ">::parameter_count(), \"regenerate: Model's parameters changed\");\n"
+    << "  Model<S, " << N << "> m;\n"
+    << "  m.set_parameters(kParameters);\n  return m;\n}\n\n}  // namespace gimbal::generated\n";
   return o.str();
 }
 

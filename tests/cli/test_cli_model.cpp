@@ -144,7 +144,7 @@ TEST(ModelHeader, NamesInTheCommentAreEscaped) {
 
 TEST(ModelHeader, KeywordsAndReservedNamesAreRefused) {
   Scratch s;
-  for (const std::string name : {"class", "int", "and", "co_await", "S", "Model", "__x", "_Upper"}) {
+  for (const std::string name : {"class", "int", "and", "co_await", "S", "Model", "kInf", "kParameters", "__x", "_Upper"}) {
     const Output r = run_captured(s, "model header --urdf " + urdf() + " --name " + name);
     EXPECT_EQ(r.status, 2) << name;
     EXPECT_EQ(r.out, "") << name;
