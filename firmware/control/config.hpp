@@ -158,6 +158,9 @@ template <typename S, int N> struct ControllerConfig {
   S jacobian_damping = S(0.1);       ///< damped inverse: lambda_max in J^T (J J^T + lambda^2 I)^-1
   S jacobian_threshold = S(0.15);    ///< ... applied when sqrt(det(J J^T)) falls below this
   S null_space_damping = S(5.0);     ///< joint-rate damping in the null space of J_omega (N > 3, or near a singularity) [1/s]
+  /// A joint within this of its limit that the command would turn further is held there, and the
+  /// error only it could remove goes to the setpoint (Controller::update_blocked; 0: off) [rad].
+  S limit_zone = S(0.05);
   bool angular_accel_feedforward = true;  ///< use the reference's omega-dot (the seed assumes it zero)
   /// Computed torque: feed the model's joint friction forward (eq 72) at the reference joint rates.
   bool friction_feedforward = true;
@@ -212,6 +215,7 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
   if (bad(c.jacobian_damping) || c.jacobian_damping < S(0)) return "jacobian_damping: must be >= 0";
   if (bad(c.friction_velocity) || c.friction_velocity <= S(0)) return "friction_velocity: must be positive";
   if (bad(c.jacobian_threshold) || c.jacobian_threshold < S(0)) return "jacobian_threshold: must be >= 0";
+  if (bad(c.limit_zone) || c.limit_zone < S(0)) return "limit_zone: must be >= 0";
   const EstimatorConfig<S>& e = c.estimator;
   if (bad(e.crossover_hz) || e.crossover_hz <= S(0) || e.crossover_hz > c.rate_hz / S(20))
     return "estimator.crossover_hz: must be positive and at most rate_hz / 20";

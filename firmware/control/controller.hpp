@@ -62,6 +62,15 @@ template <typename S, int N> class Controller {
     setpoint_.configure(config.setpoint, config.rate_hz);
     pose_.configure(config.pose_law, g.k, config.max_pose_rate);
     rate_.configure(config, model_, data_);
+    // update_blocked's zones: inside each limit by limit_zone (0: never; none for a joint too
+    // short for two zones and room between them, nor for a joint without limits).
+    for (int i = 0; i < N; ++i) {
+      const S l = model_.lower(i), u = model_.upper(i), z = config.limit_zone;
+      const bool zoned = z > S(0) && u - l > S(4) * z;
+      const S inf = std::numeric_limits<S>::infinity();
+      zone_upper_(i) = zoned ? u - z : inf;
+      zone_lower_(i) = zoned ? l + z : -inf;
+    }
     supervisor_.configure(config.supervisor, model_);
     dt_ = S(1) / config.rate_hz;
     home_tool_ = forward_kinematics<S, N>(model_, data_, VecN<S, N>::Zero()).R;  // R_{0t}(0)
@@ -214,11 +223,13 @@ template <typename S, int N> class Controller {
 
     Vec3<S> commanded = Vec3<S>::Zero();  // the tool acceleration this tick's torque asks for
     if (state_ == hal::Lifecycle::active) {
-      if constexpr (N < 3) follow_unreachable();
+      if (N < 3 || blocked_ != 0) follow_unreachable();
       if (probe_ != Probe::off) probe(in.now_ns);
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())));
       const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
-      const RateOutput<S, N>& ro = rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_);
+      if (blocked_ != 0 || near_a_limit()) update_blocked(pc.rate);
+      const RateOutput<S, N>& ro =
+          rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_, blocked_);
       if (!ro.torque.allFinite()) {
         enter_fault(FaultReason::non_finite_output, in.now_ns);
       } else {
@@ -284,7 +295,7 @@ template <typename S, int N> class Controller {
     if (sample_ns_ >= 0 && sample_ns_ < now) tool_rate_ += history_.commanded_since(sample_ns_, now);
   }
 
-  void activate(const Mat3<S>& R0) {
+  [[gnu::cold]] void activate(const Mat3<S>& R0) {
     setpoint_.reset(estimator_.orientation(), R0);
     if (!activated_once_ && config_.recenter_on_start) {
       recenter_to_start_mode();
@@ -298,6 +309,7 @@ template <typename S, int N> class Controller {
     activated_once_ = true;
     pose_.reset();
     rate_.reset();
+    blocked_ = 0;
     supervisor_.reset_runaway();
     reason_ = FaultReason::none;
     clear_since_ = -1;
@@ -418,17 +430,54 @@ template <typename S, int N> class Controller {
     return true;
   }
 
-  /// Fewer than 3 axes: the part of the pose error that no joint motion can remove (outside the
-  /// span of J_omega, in {t}) goes to the setpoint each tick, which turns its reference and goals
-  /// with it. A 2-axis gimbal so holds roll and tilt and lets its heading go with the vehicle,
-  /// instead of winding up an error it cannot correct (and faulting on it as a runaway).
-  void follow_unreachable() {
+  /// A joint within limit_zone of its limit is blocked while the command would turn it further
+  /// (the joint rate its axis alone would need for the commanded tool rate relative to the base,
+  /// a_i . (w_c - R_0t^T w_0), pointing out by more than kBlockRate, or out at all once past the
+  /// limit) and released when that rate points back in by more than kBlockRate (between the two
+  /// it stays as it was: the base's vibration alone does not toggle it); never while recentering. A blocked joint is held where it
+  /// stopped (RateController::hold_blocked) and the error only it could remove goes to the
+  /// setpoint (follow_unreachable): a yaw limited to +-90 deg stops at its limit and lets the
+  /// heading go with the vehicle, where the vehicle's turn drove it past the limit (a fault).
+  [[gnu::cold]] void update_blocked(const Vec3<S>& w_c) {
+    if (setpoint_.recentering()) {  // its path goes along the joints, inside their limits
+      blocked_ = 0;
+      return;
+    }
+    const Vec3<S> w = w_c - base_rate_in_tool<S, N>(data_, base_.motion().twist.template head<3>());
+    for (int i = 0; i < N; ++i) {
+      const unsigned bit = 1u << i;
+      const S side = q_(i) > zone_upper_(i) ? S(1) : q_(i) < zone_lower_(i) ? S(-1) : S(0);
+      const S out = side * data_.body_jacobian.template block<3, 1>(0, i).dot(w);
+      const bool past = q_(i) > model_.upper(i) || q_(i) < model_.lower(i);
+      if (side == S(0) || out < -kBlockRate) {
+        blocked_ &= ~bit;
+      } else if (out > kBlockRate || (past && out > S(0))) {
+        blocked_ |= bit;
+      }
+    }
+  }
+
+  /// Whether a joint is within limit_zone of a limit (update_blocked has then something to do).
+  bool near_a_limit() const {
+    bool near = false;
+    for (int i = 0; i < N; ++i) near = near || q_(i) > zone_upper_(i) || q_(i) < zone_lower_(i);
+    return near;
+  }
+
+  /// Fewer than 3 axes, or a joint blocked at its limit: the part of the pose error that no
+  /// (free) joint's motion can remove (outside the span of J_omega's free columns, in {t}) goes
+  /// to the setpoint each tick, which turns its reference and goals with it. A 2-axis gimbal so
+  /// holds roll and tilt and lets its heading go with the vehicle, instead of winding up an error
+  /// it cannot correct (and faulting on it as a runaway).
+  [[gnu::cold]] void follow_unreachable() {
     const Mat3<S>& Rt = estimator_.orientation();
     const Mat3<S>& Rr = setpoint_.reference().R;
     const Vec3<S> e = so3::log<S>(Mat3<S>(Rt.transpose() * Rr));  // eq 97's error, in {t}
-    const Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
+    Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
+    for (int i = 0; i < N; ++i)
+      if (blocked_ & (1u << i)) J.col(i).setZero();
     Eigen::Matrix<S, N, 3> Jinv;  // as the rate law maps a tool rate to the joints
-    damped_inverse<S, N>(J, config_.jacobian_damping, config_.jacobian_threshold, Jinv);
+    damped_inverse<S, N>(J, config_.jacobian_damping, config_.jacobian_threshold, Jinv, nullptr, nullptr, blocked_);
     const Vec3<S> e_u = e - J * VecN<S, N>(Jinv * e);
     if (!e_u.allFinite()) return;
     // R_r exp(-e_u) = exp(-R_r e_u) R_r: the turn in the world frame.
@@ -455,7 +504,7 @@ template <typename S, int N> class Controller {
   }
 
   // Fault action "hold": joint-space PD about the fault-instant angles, gravity compensated.
-  void hold() {
+  [[gnu::cold]] void hold() {
     const VecN<S, N> m = rate_.axis_inertia();
     const S kp = config_.supervisor.hold_stiffness, kd = config_.supervisor.hold_damping * S(2) * std::sqrt(kp);
     // g(q): the rigid-body torque of a resting base and joints, on this tick's joint transforms.
@@ -497,6 +546,11 @@ template <typename S, int N> class Controller {
   VecN<S, N> path_q_ = VecN<S, N>::Zero(), path_target_ = VecN<S, N>::Zero();
   S path_speed_ = S(0);  ///< the farthest joint's speed along the path [rad/s]
   bool path_on_ = false;
+  unsigned blocked_ = 0;  ///< joints held at their limit, one bit each (update_blocked)
+  /// Where each joint's zones begin (limit -+ limit_zone; +-inf: none) [rad].
+  VecN<S, N> zone_upper_ = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
+  VecN<S, N> zone_lower_ = VecN<S, N>::Constant(-std::numeric_limits<S>::infinity());
+  static constexpr S kBlockRate = S(0.05);  ///< update_blocked's hysteresis [rad/s]
   enum class Probe : std::uint8_t { off, home, away, back };
   static constexpr hal::TimeNs kProbeHoldNs = 800'000'000;  ///< each probe pose held still this long
   Probe probe_ = Probe::off;

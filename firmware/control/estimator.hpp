@@ -25,7 +25,7 @@ template <typename S> class AttitudeEstimator {
  public:
   enum class Phase : std::uint8_t { calibrating = 0, running = 1 };
 
-  void configure(const EstimatorConfig<S>& config) {
+  [[gnu::cold]] void configure(const EstimatorConfig<S>& config) {
     config_ = config;
     const S two_pi = S(6.283185307179586);
     kp_ = two_pi * config.crossover_hz;
@@ -590,7 +590,7 @@ inline Vec3<S> lever_arm_acceleration(const Mat3<S>& R0, const SE3<S>& g0t, cons
 /// or the autopilot's attitude, rate and acceleration where it supplies them.
 template <typename S, int N> class BaseEstimator {
  public:
-  void configure(const EstimatorConfig<S>& c, S rate_hz) {
+  [[gnu::cold]] void configure(const EstimatorConfig<S>& c, S rate_hz) {
     const S two_pi = S(6.283185307179586);
     wf_ = two_pi * c.base_angular_accel_filter_hz;
     // Through int32 (the delay is milliseconds): float to int64 would pull in double routines on a

@@ -15,7 +15,7 @@ template <typename S, int N> class ControlLoop {
       : controller_(controller), clock_(clock), imu_(imu), drives_(drives), vehicle_(vehicle) {}
 
   /// One tick; call it at the configured rate.
-  const Outputs<S, N>& step() {
+  [[gnu::hot, gnu::noinline]] const Outputs<S, N>& step() {
     in_.now_ns = clock_.now_ns();
     in_.imu_new = imu_.read(in_.imu);
     drives_.read(in_.joints);

@@ -35,26 +35,40 @@ template <typename S, int N> inline VecN<S, N> joint_limit_weights(const Model<S
 /// when the manipulability w = sqrt(det) falls below w0, else 0 (the exact inverse for N = 3).
 /// Given the model and q (N <= 3), damped as (J^T J + lambda^2 W)^-1 J^T with the joint weights W
 /// of joint_limit_weights: near the singularity, where two axes turn the camera alike, the
-/// lighter joint takes the turn. Returns w.
+/// lighter joint takes the turn. blocked (N <= 3): the joints, one bit each, whose columns of J
+/// the caller has zeroed: J# is then the free joints' (its blocked rows zero), and w theirs.
+/// Returns w.
 template <typename S, int N>
 inline S damped_inverse(const Mat3N<S, N>& J, S lambda_max, S w0, Eigen::Matrix<S, N, 3>& out,
-                        const Model<S, N>* limits = nullptr, const VecN<S, N>* q = nullptr) {
+                        const Model<S, N>* limits = nullptr, const VecN<S, N>* q = nullptr, unsigned blocked = 0) {
   if constexpr (N <= 3) {
-    S w;
+    S w = S(0);
     if constexpr (N == 3) {
       // Square: w = |det J| (= sqrt det(J^T J)), and away from the singularity the exact
       // inverse, adj J / det J.
-      Mat3<S> adj;
-      const S det = adjugate<S>(J, adj);
-      w = std::abs(det);
-      if (w >= w0 && w > S(0)) {
-        out = (S(1) / det) * adj;
-        return w;
+      if (blocked == 0) {
+        Mat3<S> adj;
+        const S det = adjugate<S>(J, adj);
+        w = std::abs(det);
+        if (w >= w0 && w > S(0)) {
+          out = (S(1) / det) * adj;
+          return w;
+        }
       }
     }
     MatN<S, N> A = J.transpose() * J;
-    if constexpr (N < 3) {
-      const S det = A.determinant();
+    // A blocked joint's zero row and column get a 1 on the diagonal: det A is then the free
+    // joints' Gram determinant, and A^-1 J^T has the blocked rows zero.
+    for (int i = 0; i < N; ++i)
+      if (blocked & (1u << i)) A(i, i) = S(1);
+    if (N < 3 || blocked != 0) {
+      S det;
+      if constexpr (N == 3) {
+        Mat3<S> adj;
+        det = adjugate<S>(A, adj);
+      } else {
+        det = A.determinant();
+      }
       w = std::sqrt(det > S(0) ? det : S(0));
     }
     const S l = w < w0 ? lambda_max * (S(1) - w / w0) : S(0);
@@ -100,7 +114,7 @@ template <typename S, int N> struct RateOutput {
 template <typename S, int N> class RateController {
  public:
   /// model: the controller's model (finalized); it must outlive the controller.
-  void configure(const ControllerConfig<S, N>& c, const Model<S, N>& model, Data<S, N>& data) {
+  [[gnu::cold]] void configure(const ControllerConfig<S, N>& c, const Model<S, N>& model, Data<S, N>& data) {
     law_ = c.rate_law;
     gains_ = gains_from_bandwidth<S>(c.tuning);
     for (int i = 0; i < N; ++i) limit_(i) = std::min(c.torque_limit(i), model.effort_limit(i));
@@ -127,6 +141,7 @@ template <typename S, int N> class RateController {
   void reset() {
     integral_.setZero();
     joint_integral_.setZero();
+    blocked_ = 0;
   }
 
   /// One rate-loop step. Needs data.joint, data.tool and data.body_jacobian for this q
@@ -135,10 +150,16 @@ template <typename S, int N> class RateController {
   /// estimated tool body rate.
   const RateOutput<S, N>& compute(const Model<S, N>& model, Data<S, N>& data, const BaseMotion<S>& base,
                                   const VecN<S, N>& qd, const Vec3<S>& w_c,
-                                  const Vec3<S>& w_c_dot, const Vec3<S>& w_t, const VecN<S, N>* q = nullptr) {
-    const Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
+                                  const Vec3<S>& w_c_dot, const Vec3<S>& w_t, const VecN<S, N>* q = nullptr,
+                                  unsigned blocked = 0) {
+    // A blocked joint (at its limit, Controller::update_blocked) takes no part in the task: its
+    // column is dropped, which the damped inverse treats as a singularity (row i of J# zero, the
+    // integral on the error the other joints can remove), and it is held where it is, below.
+    Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
+    for (int i = 0; i < N; ++i)
+      if (blocked & (1u << i)) J.col(i).setZero();
     Eigen::Matrix<S, N, 3> Jinv;
-    out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv, &model, q);
+    out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv, &model, q, blocked);
     const bool damped = out_.manipulability < w0_;  // near a singularity (correction 6)
     const Vec3<S> e = w_c - w_t;  // eq 110
     out_.rate_error = e;
@@ -150,9 +171,9 @@ template <typename S, int N> class RateController {
       // (base_rate_in_tool_derivative, with the J_omega qd just computed.)
       const Vec3<S> w0_t = base_rate_in_tool<S, N>(data, w0);
       const Vec3<S> base_term = cross<S>(w0_t, j_qd) + mul_transpose<S>(data.tool.R, w0d);
-      // Near a singularity the integral takes only the reachable part of the error, J J# e:
-      // the rest no joint motion can remove, and its integral would wind up.
-      Vec3<S> integral = integral_ + (damped ? Vec3<S>(J * (Jinv * e)) : e) * dt_;
+      // Near a singularity (or with a joint blocked) the integral takes only the reachable part
+      // of the error, J J# e: the rest no joint motion can remove, and its integral would wind up.
+      Vec3<S> integral = integral_ + (damped || blocked != 0 ? Vec3<S>(J * (Jinv * e)) : e) * dt_;
       Vec3<S> ki_int = gains_.ki * integral;
       const S n = ki_int.norm();
       if (n > max_integral_) {
@@ -167,6 +188,7 @@ template <typename S, int N> class RateController {
       // Joint rates that turn the camera not at all (N > 3, or two axes aligned near a
       // singularity) would drift, free, into a joint's stop: damped.
       if (N > 3 || damped) qdd -= null_damping_ * (qd - Jinv * (J * qd));
+      if (blocked != 0) hold_blocked(blocked, q, qd, qdd);
       out_.qdd = qdd;
       // Without the model's friction at the measured rates (rnea() adds it, sign(qd) included: at
       // rest that is a bang-bang Coulomb term that kept the camera in a 20 Hz, 0.01 deg limit
@@ -192,14 +214,26 @@ template <typename S, int N> class RateController {
         const S m = gains_.ki * integral(i);
         if (std::abs(m) > max_integral_) integral(i) = (m > S(0) ? max_integral_ : -max_integral_) / gains_.ki;
       }
-      const VecN<S, N> acc = gains_.kp * eq + gains_.ki * integral;
+      VecN<S, N> acc = gains_.kp * eq + gains_.ki * integral;
+      if (blocked != 0) hold_blocked(blocked, q, qd, acc);
       out_.qdd = acc;
       out_.unlimited = axis_inertia_.cwiseProduct(acc);
       out_.saturated = limit();
       out_.tool_accel.setZero();  // the baseline has no model to predict its effect with
       if (!out_.saturated) joint_integral_ = integral;
     }
+    blocked_ = blocked;
     return out_;
+  }
+
+  /// A blocked joint's acceleration: held at the angle where it was blocked, at the rate loop's
+  /// own natural frequency and damping (qdd = wn^2 (q_b - q) - 2 zeta wn qd).
+  [[gnu::cold]] void hold_blocked(unsigned blocked, const VecN<S, N>* q, const VecN<S, N>& qd, VecN<S, N>& qdd) {
+    for (int i = 0; i < N; ++i) {
+      if (!(blocked & (1u << i))) continue;
+      if (!(blocked_ & (1u << i)) && q != nullptr) hold_q_(i) = (*q)(i);
+      qdd(i) = (q != nullptr ? gains_.ki * (hold_q_(i) - (*q)(i)) : S(0)) - gains_.kp * qd(i);
+    }
   }
 
   const VecN<S, N>& torque_limit() const { return limit_; }
@@ -243,6 +277,8 @@ template <typename S, int N> class RateController {
   Vec3<S> integral_ = Vec3<S>::Zero();
   VecN<S, N> joint_integral_ = VecN<S, N>::Zero();
   RateOutput<S, N> out_{};
+  unsigned blocked_ = 0;                       ///< the last step's blocked joints
+  VecN<S, N> hold_q_ = VecN<S, N>::Zero();     ///< where each blocked joint is held [rad]
 };
 
 }  // namespace gimbal::control

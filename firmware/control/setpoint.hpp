@@ -51,7 +51,7 @@ template <typename S> inline void heading_elevation(const Mat3<S>& R0, S& headin
 
 template <typename S> class SetpointGenerator {
  public:
-  void configure(const SetpointConfig<S>& c, S rate_hz) {
+  [[gnu::cold]] void configure(const SetpointConfig<S>& c, S rate_hz) {
     config_ = c;
     dt_ = S(1) / rate_hz;
     rate_hz_ = rate_hz;
@@ -155,7 +155,7 @@ template <typename S> class SetpointGenerator {
   /// the part of the error a gimbal with fewer than 3 axes cannot correct (Controller). The
   /// vehicle-relative goals (FPV, recenter, angles in the vehicle frame) are recomputed each
   /// step and stay as they are.
-  void turn(const Mat3<S>& C) {
+  [[gnu::cold]] void turn(const Mat3<S>& C) {
     ref_.R = mul<S>(C, ref_.R);
     orthonormalize<S>(ref_.R);
     goal_ = mul<S>(C, goal_);
@@ -169,7 +169,7 @@ template <typename S> class SetpointGenerator {
  private:
   static S clamp_abs(S x, S m) { return x > m ? m : (x < -m ? -m : (x == x ? x : S(0))); }
 
-  void enter(Mode m, const Mat3<S>& R_ref, const Mat3<S>& R_vehicle) {
+  [[gnu::cold]] void enter(Mode m, const Mat3<S>& R_ref, const Mat3<S>& R_vehicle) {
     mode_ = m;
     goal_ = R_ref;
     entry_ = R_ref;

@@ -51,7 +51,7 @@ template <typename S> inline bool finite(S x) { return std::isfinite(x); }
 
 template <typename S, int N> class Supervisor {
  public:
-  void configure(const SupervisorConfig<S>& c, const Model<S, N>& model) {
+  [[gnu::cold]] void configure(const SupervisorConfig<S>& c, const Model<S, N>& model) {
     config_ = c;
     lower_ = model.lower;
     upper_ = model.upper;

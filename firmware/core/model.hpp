@@ -33,6 +33,11 @@ template <typename S, int N> struct Model {
   using Scalar = S;
   static constexpr int joints = N;
 
+  /// The members' initialisers below, out of line and optimised for size: inlined at -O3 they
+  /// were 1 KB of stores each time a model was made on the Cortex-M4F (a controller's own copy,
+  /// the one it is configured with).
+  [[gnu::cold, gnu::noinline]] Model() {}
+
   /// Spatial inertia of the base body about the origin of {0}, in {0} [kg, kg m, kg m^2].
   Mat6<S> base_inertia = Mat6<S>::Zero();
   /// g_{i-1,i}(0): frame {i} seen from {i-1} at zero joint angles (eq 18).

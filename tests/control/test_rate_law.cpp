@@ -204,6 +204,55 @@ TYPED_TEST(RateLawTest, DampedInverseIsExactAwayFromSingularitiesAndBoundedAtThe
   }
 }
 
+// A blocked joint (at its limit, Controller::update_blocked) leaves the task: with its column
+// zeroed (and, N <= 3, its bit set), J# has that row zero and is the free joints' own inverse,
+// undamped while their manipulability (sqrt det of their Gram matrix) is above the threshold:
+// the free columns F give F# = (F^T F)^-1 F^T (N <= 3) or F^T (F F^T)^-1 (N > 3), computed here
+// in double by Eigen's LDLT. (Without the bit, the N = 3 inverse of the zeroed J would damp the
+// free joints as at a singularity.)
+TYPED_TEST(RateLawTest, DampedInverseOfTheFreeJointsWhenOneIsBlocked) {
+  using S = typename TypeParam::Scalar;
+  constexpr int N = TypeParam::n;
+  Rng rng(17);
+  const S lambda = S(0.1), w0 = S(0.15);
+  const double tol = std::is_same_v<S, float> ? 1e-4 : 1e-10;
+  int undamped = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    Mat3N<S, N> J = Mat3N<S, N>::Zero();
+    for (int i = 0; i < N; ++i) J.col(i) = rng.unit3().cast<S>();
+    const int b = trial % N;
+    J.col(b).setZero();
+    Eigen::Matrix<S, N, 3> Ji;
+    const S w = damped_inverse<S, N>(J, lambda, w0, Ji, nullptr, nullptr, 1u << b);
+    ASSERT_TRUE(Ji.allFinite());
+    EXPECT_EQ(Ji.row(b).cwiseAbs().maxCoeff(), S(0));
+    Eigen::Matrix<double, 3, N - 1> F;
+    for (int i = 0, k = 0; i < N; ++i) {
+      if (i != b) F.col(k++) = J.col(i).template cast<double>();
+    }
+    Eigen::Matrix<double, N - 1, 3> Fi;
+    double gram = 0;
+    if constexpr (N <= 3) {
+      const Eigen::Matrix<double, N - 1, N - 1> G = F.transpose() * F;
+      gram = G.determinant();
+      Fi = G.ldlt().solve(F.transpose());
+    } else {
+      const Mat3<double> G = F * F.transpose();
+      gram = G.determinant();
+      Fi = G.ldlt().solve(F).transpose();
+    }
+    EXPECT_NEAR(double(w), std::sqrt(std::max(gram, 0.0)), tol);
+    if (double(w) > double(w0) * (1 + 1e-3)) {
+      ++undamped;
+      for (int i = 0, k = 0; i < N; ++i) {
+        if (i == b) continue;
+        EXPECT_LT((Ji.row(i).template cast<double>() - Fi.row(k++)).cwiseAbs().maxCoeff(), tol) << trial;
+      }
+    }
+  }
+  EXPECT_GT(undamped, 25);  // most random pairs of axes are far from parallel
+}
+
 TYPED_TEST(RateLawTest, DampedInverseIsContinuousAtTheThreshold) {
   using S = typename TypeParam::Scalar;
   constexpr int N = TypeParam::n;

@@ -47,6 +47,13 @@ std::string edited_model(const std::string& name, const std::vector<std::pair<st
   return path;
 }
 
+/// The shipped model with its yaw limited to +-limit rad (edited_model).
+std::string limited_yaw_model(const std::string& name, const std::string& limit) {
+  return edited_model(name, {{"<joint name=\"yaw_joint\" type=\"continuous\">", "<joint name=\"yaw_joint\" type=\"revolute\">"},
+                             {"<limit effort=\"0.8\" velocity=\"15.0\"/>",
+                              "<limit lower=\"-" + limit + "\" upper=\"" + limit + "\" effort=\"0.8\" velocity=\"15.0\"/>"}});
+}
+
 std::string base_scenario() {
   return "model = \"" + kModel + "\"\nduration = 0.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n";
 }
@@ -278,10 +285,7 @@ TEST(Runner, UnpoweredStartPoseIsAtRestOnACoupledChain) {
 // and drove roll and pitch into theirs, and the supervisor faulted (runaway) 0.5 s after the
 // activation; each joint straight to zero is within its limits all the way.
 TEST(Runner, TheStartsRecenterFromAFarPoseStaysWithinTheJointLimits) {
-  const std::string path = edited_model(
-      "gimbal_limited_yaw_test.urdf",
-      {{"<joint name=\"yaw_joint\" type=\"continuous\">", "<joint name=\"yaw_joint\" type=\"revolute\">"},
-       {"<limit effort=\"0.8\" velocity=\"15.0\"/>", "<limit lower=\"-3\" upper=\"3\" effort=\"0.8\" velocity=\"15.0\"/>"}});
+  const std::string path = limited_yaw_model("gimbal_limited_yaw_test.urdf", "3");
   ASSERT_FALSE(path.empty());
   const sil::Scenario sc = sil::parse_scenario(
       "model = \"" + path + "\"\nduration = 1.0\nstartup = 8.0\ninitial_joints_deg = [-170, 40, 110]\n", "far.toml");
@@ -323,6 +327,31 @@ TEST(Runner, TwoAxisGimbalHoldsRollAndTiltWhileTheVehicleYaws) {
   std::filesystem::remove(path);
 }
 #endif
+
+// A yaw limited to +-1.5 rad (86 deg) in lock while the vehicle turns 240 deg one way (120 deg/s
+// for 2 s) and then 240 deg back: the yaw reaches its limit, is held there and lets the heading go
+// with the vehicle (Controller::update_blocked), is released when the turn back brings the
+// camera's reference inside its range, crosses it and is held at the other limit. Roll and tilt
+// are held throughout. Before: the vehicle's turn drove the yaw past its limit, a runaway fault
+// at 1.9 s (2.3 s in the manoeuvre scenario) and the camera fell.
+TEST(Runner, ALimitedYawStopsAtItsLimitsAndLetsTheHeadingGo) {
+  const std::string path = limited_yaw_model("gimbal_limited_yaw_90_test.urdf", "1.5");
+  ASSERT_FALSE(path.empty());
+  const sil::Scenario sc = sil::parse_scenario(
+      "model = \"" + path + "\"\nduration = 5.5\nstartup = 4.6\n[controller.estimator]\ncalibration = 2.0\n"
+      "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 0.5\nduration = 2.0\nramp = 0.3\namplitude = 120\n"
+      "[[base.maneuver]]\nkind = \"yaw_rate_step\"\nstart = 3.0\nduration = 2.0\nramp = 0.3\namplitude = -120\n",
+      "limited_yaw.toml");
+  const sil::RunResult r = sil::run_scenario(sc, {});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.final_state, "active") << r.final_reason;
+  ASSERT_EQ(r.events.size(), 1u) << r.events.back().state << " " << r.events.back().reason << " at " << r.events.back().t;
+  EXPECT_LT(r.error.max, 0.3) << "deg";
+  EXPECT_LT(r.axis[0].max, 0.1) << "roll, deg";
+  EXPECT_LT(r.axis[1].max, 0.1) << "tilt, deg";
+  std::printf("limited yaw, 240 deg turns: peak %.4f deg (roll %.4f, tilt %.4f, heading %.4f)\n", r.error.max,
+              r.axis[0].max, r.axis[1].max, r.axis[2].max);
+}
 
 // The commands' camera frame is the tool frame turned to the base's axes at home (Command), so
 // a tool frame with other axes changes nothing: the shipped model with a massless link in the

@@ -37,8 +37,12 @@ function(gimbal_image target stack)
   # -O3: Eigen's fixed-size code needs the inlining (the 3-axis tick costs 10,468 instructions at
   # -O2, 39,700 at -Os, 6,900 at -O3); -ffp-contract=fast: the FPv4's fused multiply-add (std=c++17
   # alone leaves every a * b + c as two roundings and two instructions); -fno-math-errno: sqrtf
-  # is the VSQRT instruction, not a call that may set errno. docs/performance.md has the figures.
-  target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno)
+  # is the VSQRT instruction, not a call that may set errno. --param=inline-unit-growth=33 (GCC's
+  # default 40): at -O3 the inliner spends whatever a change saves on more inlining until the unit
+  # has grown by this share, so the image's flash follows the parameter: 33 holds both budgets
+  # with GCC 12.2 (64 KiB flash, 6,000 instructions per tick: 65,444 B and 5,995; 40: 66,860 B
+  # and 5,865, 30: 64,748 B and 6,066). docs/performance.md has the figures.
+  target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno --param=inline-unit-growth=33)
   target_link_options(${target} PRIVATE
     -T${PROJECT_SOURCE_DIR}/firmware/targets/cortex_m/mps2_an386.ld -Wl,--defsym=_stack_size=${stack}
     -nostartfiles --specs=nano.specs

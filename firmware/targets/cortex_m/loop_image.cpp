@@ -69,7 +69,7 @@ gimbal::control::Controller<S, N> g_controller;
 
 }  // namespace
 
-int image_main() {
+[[gnu::cold]] int image_main() {
   const gimbal::Model<S, N> model = gimbal::generated::gimbal_yrp<S>();
   gimbal::control::ControllerConfig<S, N> cc;
   cc.estimator.calibration_s = 0.5f;
