@@ -434,10 +434,11 @@ template <typename S, int N> class Controller {
   /// (the joint rate its axis alone would need for the commanded tool rate relative to the base,
   /// a_i . (w_c - R_0t^T w_0), pointing out by more than kBlockRate, or out at all once past the
   /// limit) and released when that rate points back in by more than kBlockRate (between the two
-  /// it stays as it was: the base's vibration alone does not toggle it); never while recentering. A blocked joint is held where it
-  /// stopped (RateController::hold_blocked) and the error only it could remove goes to the
-  /// setpoint (follow_unreachable): a yaw limited to +-90 deg stops at its limit and lets the
-  /// heading go with the vehicle, where the vehicle's turn drove it past the limit (a fault).
+  /// it stays as it was: the base's vibration alone does not toggle it); never while
+  /// recentering. A blocked joint is held where it stopped (RateController::hold_blocked) and
+  /// the error only it could remove goes to the setpoint (follow_unreachable): a yaw limited to
+  /// +-90 deg stops at its limit and lets the heading go with the vehicle, where the vehicle's
+  /// turn drove it past the limit (a fault).
   [[gnu::cold]] void update_blocked(const Vec3<S>& w_c) {
     if (setpoint_.recentering()) {  // its path goes along the joints, inside their limits
       blocked_ = 0;
