@@ -70,6 +70,9 @@ template <typename S, int N> class Controller {
       const S inf = std::numeric_limits<S>::infinity();
       zone_upper_(i) = zoned ? u - z : inf;
       zone_lower_(i) = zoned ? l + z : -inf;
+      // The distance a joint needs to stop at half the acceleration its torque limit gives at
+      // the zero pose: qd^2 / a_max (the rate law's axis inertia, M_ii(0)).
+      brake_(i) = rate_.axis_inertia()(i) / rate_.torque_limit()(i);
     }
     supervisor_.configure(config.supervisor, model_);
     dt_ = S(1) / config.rate_hz;
@@ -430,15 +433,17 @@ template <typename S, int N> class Controller {
     return true;
   }
 
-  /// A joint within limit_zone of its limit is blocked while the command would turn it further
-  /// (the joint rate its axis alone would need for the commanded tool rate relative to the base,
+  /// A joint closer to its limit than it needs to stop (qd^2 / a_max at its measured rate out,
+  /// at most limit_zone) is blocked while the command would turn it further (the joint rate its
+  /// axis alone would need for the commanded tool rate relative to the base,
   /// a_i . (w_c - R_0t^T w_0), pointing out by more than kBlockRate, or out at all once past the
   /// limit) and released when that rate points back in by more than kBlockRate (between the two
   /// it stays as it was: the base's vibration alone does not toggle it); never while
-  /// recentering. A blocked joint is held where it stopped (RateController::hold_blocked) and
-  /// the error only it could remove goes to the setpoint (follow_unreachable): a yaw limited to
-  /// +-90 deg stops at its limit and lets the heading go with the vehicle, where the vehicle's
-  /// turn drove it past the limit (a fault).
+  /// recentering. A joint slowed by its command to a goal at its limit so reaches the goal. A
+  /// blocked joint is held where it stopped (RateController::hold_blocked) and the error only it
+  /// could remove goes to the setpoint (follow_unreachable): a yaw limited to +-90 deg stops at
+  /// its limit and lets the heading go with the vehicle, where the vehicle's turn drove it past
+  /// the limit (a fault).
   [[gnu::cold]] void update_blocked(const Vec3<S>& w_c) {
     if (setpoint_.recentering()) {  // its path goes along the joints, inside their limits
       blocked_ = 0;
@@ -449,10 +454,12 @@ template <typename S, int N> class Controller {
       const unsigned bit = 1u << i;
       const S side = q_(i) > zone_upper_(i) ? S(1) : q_(i) < zone_lower_(i) ? S(-1) : S(0);
       const S out = side * data_.body_jacobian.template block<3, 1>(0, i).dot(w);
-      const bool past = q_(i) > model_.upper(i) || q_(i) < model_.lower(i);
+      const S left = side > S(0) ? model_.upper(i) - q_(i) : q_(i) - model_.lower(i);  // < 0: past
+      const S v = side * qd_(i);  // its rate out
+      const bool stopping = left < (v > S(0) ? v * v * brake_(i) : S(0));
       if (side == S(0) || out < -kBlockRate) {
         blocked_ &= ~bit;
-      } else if (out > kBlockRate || (past && out > S(0))) {
+      } else if ((out > kBlockRate && stopping) || (left < S(0) && out > S(0))) {
         blocked_ |= bit;
       }
     }
@@ -552,6 +559,7 @@ template <typename S, int N> class Controller {
   VecN<S, N> zone_upper_ = VecN<S, N>::Constant(std::numeric_limits<S>::infinity());
   VecN<S, N> zone_lower_ = VecN<S, N>::Constant(-std::numeric_limits<S>::infinity());
   static constexpr S kBlockRate = S(0.05);  ///< update_blocked's hysteresis [rad/s]
+  VecN<S, N> brake_ = VecN<S, N>::Zero();   ///< M_ii(0) / torque limit: qd^2 times this is the stop [rad]
   enum class Probe : std::uint8_t { off, home, away, back };
   static constexpr hal::TimeNs kProbeHoldNs = 800'000'000;  ///< each probe pose held still this long
   Probe probe_ = Probe::off;

@@ -40,7 +40,7 @@ function(gimbal_image target stack)
   # is the VSQRT instruction, not a call that may set errno. --param=inline-unit-growth=33 (GCC's
   # default 40): at -O3 the inliner spends whatever a change saves on more inlining until the unit
   # has grown by this share, so the image's flash follows the parameter: 33 holds both budgets
-  # with GCC 12.2 (64 KiB flash, 6,000 instructions per tick: 65,444 B and 5,995; 40: 66,860 B
+  # with GCC 12.2 (64 KiB flash, 6,000 instructions per tick: 65,500 B and 5,996; 40: 66,860 B
   # and 5,865, 30: 64,748 B and 6,066). docs/performance.md has the figures.
   target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno --param=inline-unit-growth=33)
   target_link_options(${target} PRIVATE
