@@ -481,9 +481,7 @@ template <typename S, int N> class Controller {
     const Mat3<S>& Rt = estimator_.orientation();
     const Mat3<S>& Rr = setpoint_.reference().R;
     const Vec3<S> e = so3::log<S>(Mat3<S>(Rt.transpose() * Rr));  // eq 97's error, in {t}
-    Mat3N<S, N> J = data_.body_jacobian.template topRows<3>();
-    for (int i = 0; i < N; ++i)
-      if (blocked_ & (1u << i)) J.col(i).setZero();
+    const Mat3N<S, N> J = free_columns<S, N>(data_.body_jacobian.template topRows<3>(), blocked_);
     Eigen::Matrix<S, N, 3> Jinv;  // as the rate law maps a tool rate to the joints
     damped_inverse<S, N>(J, config_.jacobian_damping, config_.jacobian_threshold, Jinv, nullptr, nullptr, blocked_);
     const Vec3<S> e_u = e - J * VecN<S, N>(Jinv * e);

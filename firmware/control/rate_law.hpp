@@ -30,6 +30,15 @@ template <typename S, int N> inline VecN<S, N> joint_limit_weights(const Model<S
   return w;
 }
 
+/// J_omega without the blocked joints (one bit each, Controller::update_blocked): their columns
+/// zeroed, as damped_inverse's blocked argument expects.
+template <typename S, int N> inline Mat3N<S, N> free_columns(const Mat3N<S, N>& J, unsigned blocked) {
+  Mat3N<S, N> F = J;
+  for (int i = 0; i < N; ++i)
+    if (blocked & (1u << i)) F.col(i).setZero();
+  return F;
+}
+
 /// Damped (singularity-robust) inverse of J_omega (3 x N), Nakamura-Hanafusa damping:
 /// J# = J^T (J J^T + lambda^2 I)^-1 = (J^T J + lambda^2 I)^-1 J^T, lambda^2 = lambda_max^2 (1 - w / w0)^2
 /// when the manipulability w = sqrt(det) falls below w0, else 0 (the exact inverse for N = 3).
@@ -155,9 +164,7 @@ template <typename S, int N> class RateController {
     // A blocked joint (at its limit, Controller::update_blocked) takes no part in the task: its
     // column is dropped, which the damped inverse treats as a singularity (row i of J# zero, the
     // integral on the error the other joints can remove), and it is held where it is, below.
-    Mat3N<S, N> J = data.body_jacobian.template topRows<3>();
-    for (int i = 0; i < N; ++i)
-      if (blocked & (1u << i)) J.col(i).setZero();
+    const Mat3N<S, N> J = free_columns<S, N>(data.body_jacobian.template topRows<3>(), blocked);
     Eigen::Matrix<S, N, 3> Jinv;
     out_.manipulability = damped_inverse<S, N>(J, lambda_, w0_, Jinv, &model, q, blocked);
     const bool damped = out_.manipulability < w0_;  // near a singularity (correction 6)
