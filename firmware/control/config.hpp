@@ -117,7 +117,8 @@ template <typename S> struct EstimatorConfig {
   /// as of the sample drives the loops.
   bool latency_compensation = true;
   /// aid(): the IMU's world-frame specific force is kept in bins this long (128 of them: the
-  /// autopilot's latency plus averaging window must stay below 128 x this) [ns]
+  /// autopilot's latency plus averaging window must stay below 128 x this) [ns]; at most 16 ms
+  /// (below 2^24 ns: the bins are found by 32-bit divisions, core/long_division.hpp)
   std::int64_t aid_bin_ns = 2'000'000;
 };
 
@@ -225,7 +226,7 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
   if (bad(e.accel_filter_hz) || e.accel_filter_hz <= S(0) || e.accel_filter_hz > c.rate_hz / S(4))
     return "estimator.accel_filter_hz: must be positive and at most rate_hz / 4";
   if (bad(e.rate_gate) || e.rate_gate <= S(0)) return "estimator.rate_gate: must be positive";
-  if (e.aid_bin_ns < 100'000 || e.aid_bin_ns > 50'000'000) return "estimator.aid_bin_ns: must be in [0.1 ms, 50 ms]";
+  if (e.aid_bin_ns < 100'000 || e.aid_bin_ns > 16'000'000) return "estimator.aid_bin_ns: must be in [0.1 ms, 16 ms]";
   if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
   if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";
   if (bad(e.levelling_s) || e.levelling_s < S(0)) return "estimator.levelling_s: must be >= 0";

@@ -75,6 +75,9 @@ template <typename S, int N> class Controller {
       brake_(i) = rate_.axis_inertia()(i) / rate_.torque_limit()(i);
     }
     supervisor_.configure(config.supervisor, model_);
+    // A joint state is carried to the tick's instant up to this age (tick(); within int32 ns).
+    joint_age_max_ns_ = std::uint32_t(config.supervisor.joint_timeout_ns < 1'000'000'000 ? config.supervisor.joint_timeout_ns
+                                                                                         : 1'000'000'000);
     dt_ = S(1) / config.rate_hz;
     home_tool_ = forward_kinematics<S, N>(model_, data_, VecN<S, N>::Zero()).R;  // R_{0t}(0)
     setpoint_.set_home(home_tool_);
@@ -125,11 +128,17 @@ template <typename S, int N> class Controller {
       out_.state = hal::Lifecycle::inactive;
       return out_;
     }
-    // Joint states, sanitised (the supervisor faults on non-finite ones; keep the last good).
+    // Joint states, sanitised (the supervisor faults on non-finite ones; keep the last good), the
+    // angle carried to the tick's instant at the joint's rate: over a bus the reply is up to a
+    // tick old (3 ms at 333 Hz: 0.36 deg of a yaw turning at 120 deg/s, which the base estimate
+    // and the autopilot's heading aid would take as the camera's). A state older than the joint
+    // timeout is the supervisor's to refuse. (The age in 32 bits, the 64-bit times' difference
+    // modulo 2^32: exact up to 4.3 s, far past any timeout; a state from the future wraps large.)
     for (int i = 0; i < N; ++i) {
       const hal::JointState<S>& j = in.joints[std::size_t(i)];
-      if (std::isfinite(j.position) && std::isfinite(j.velocity)) {
-        q_(i) = j.position;
+      if (all_finite(j.position, j.velocity)) {
+        const std::uint32_t age = std::uint32_t(in.now_ns) - std::uint32_t(j.timestamp_ns);
+        q_(i) = age - 1u < joint_age_max_ns_ ? j.position + j.velocity * (S(age) * S(1e-9)) : j.position;
         qd_(i) = j.velocity;
       }
     }
@@ -548,6 +557,7 @@ template <typename S, int N> class Controller {
   hal::Lifecycle state_ = hal::Lifecycle::inactive;
   FaultReason reason_ = FaultReason::none;
   hal::TimeNs clear_since_ = -1, last_now_ = 0, last_vehicle_ns_ = 0;
+  std::uint32_t joint_age_max_ns_ = 0;  ///< the oldest joint state tick() carries to its instant [ns]
   // The recenter's path along the joints (begin_recenter_path).
   VecN<S, N> path_q_ = VecN<S, N>::Zero(), path_target_ = VecN<S, N>::Zero();
   S path_speed_ = S(0);  ///< the farthest joint's speed along the path [rad/s]

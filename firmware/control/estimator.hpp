@@ -7,6 +7,7 @@
 #include "config.hpp"
 #include "geometry.hpp"
 #include "core/kinematics.hpp"
+#include "core/long_division.hpp"
 #include "hal/types.hpp"
 
 namespace gimbal::control {
@@ -295,7 +296,7 @@ template <typename S> class AttitudeEstimator {
     if (!aided_) return;
     std::int64_t first = last_bin_ - (kAidBins - 1);
     if (have_aid_from_) {
-      const std::int64_t k = floor_div(aid_from_ns_, config_.aid_bin_ns);
+      const std::int64_t k = bin_of(aid_from_ns_);
       first = k > first ? k : first;
     }
     for (std::int64_t k = first; k <= last_bin_; ++k) {
@@ -310,7 +311,7 @@ template <typename S> class AttitudeEstimator {
     aid_accepted_ = false;
     if (phase_ != Phase::running || levelling_) return false;  // levelling: the accelerometer at rest is better
     const std::int64_t bin = config_.aid_bin_ns;
-    const std::int64_t first = floor_div(from_ns, bin), last = floor_div(to_ns - 1, bin);
+    const std::int64_t first = bin_of(from_ns), last = bin_of(to_ns - 1);
     if (last - first + 1 > kAidBins || last_bin_ - first >= kAidBins) return false;
     // The integral of the recorded specific force over the window (edge bins by their overlap).
     Vec3<S> integral = Vec3<S>::Zero(), comp = Vec3<S>::Zero();
@@ -404,7 +405,8 @@ template <typename S> class AttitudeEstimator {
     Vec3<S> expected = Vec3<S>::Zero();
     bool valid = false;
   };
-  static std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+  // floor(a / aid_bin_ns) by 32-bit divisions (core/long_division.hpp: no libgcc 64-bit division on the MCU).
+  std::int64_t bin_of(std::int64_t a) const { return floor_divide(a, static_cast<std::uint32_t>(config_.aid_bin_ns)); }
   // The ring slot of bin k (k < 0 too: times before the clock's epoch, a lagged compensation).
   // k mod kAidBins in [0, kAidBins) by a mask (two's complement), no 64-bit division on the MCU.
   static std::size_t slot_of(std::int64_t k) { return std::size_t(k & std::int64_t(kAidBins - 1)); }
@@ -422,7 +424,7 @@ template <typename S> class AttitudeEstimator {
     hal::TimeNs a = t0;
     Vec3<S> fa = f0;
     while (a < t1) {
-      const std::int64_t k = floor_div(a, bin);
+      const std::int64_t k = bin_of(a);
       const hal::TimeNs b = (k + 1) * bin < t1 ? (k + 1) * bin : t1;
       const Vec3<S> fb = b == t1 ? f1 : Vec3<S>(f0 + (f1 - f0) * (hal::nanoseconds<S>(b - t0) * inv));
       AidBin& slot = bins_[slot_of(k)];

@@ -48,6 +48,11 @@ inline const char* to_string(hal::Lifecycle s) {
 }
 
 template <typename S> inline bool finite(S x) { return std::isfinite(x); }
+/// Whether every value is finite: x - x is 0 for a finite x and NaN for inf or NaN, and a NaN
+/// survives the sum (one comparison instead of one per value: the MCU's tick checks 14 each time).
+template <typename S, typename... T> inline bool all_finite(S x, T... xs) {
+  return ((x - x) + ... + (xs - xs)) == S(0);
+}
 
 template <typename S, int N> class Supervisor {
  public:
@@ -64,8 +69,7 @@ template <typename S, int N> class Supervisor {
   FaultReason check(hal::TimeNs now, const hal::ImuSample<S>& imu, bool imu_new, const hal::JointStates<S, N>& joints,
                     S pointing_angle, bool active) {
     if (imu_new) {
-      if (!finite(imu.gyro.x()) || !finite(imu.gyro.y()) || !finite(imu.gyro.z()) || !finite(imu.accel.x()) ||
-          !finite(imu.accel.y()) || !finite(imu.accel.z()))
+      if (!all_finite(imu.gyro.x(), imu.gyro.y(), imu.gyro.z(), imu.accel.x(), imu.accel.y(), imu.accel.z()))
         return FaultReason::non_finite_input;
       // A sample refreshes the watchdog only if it is newer than the last one and not from
       // the future (stale or garbage timestamps do not keep a dead IMU alive).
@@ -76,8 +80,7 @@ template <typename S, int N> class Supervisor {
     if (now - last_imu_ns_ > config_.imu_timeout_ns) return FaultReason::imu_timeout;
     for (int i = 0; i < N; ++i) {
       const hal::JointState<S>& j = joints[std::size_t(i)];
-      if (!finite(j.position) || !finite(j.velocity) || !finite(j.torque) || !finite(j.temperature))
-        return FaultReason::non_finite_input;
+      if (!all_finite(j.position, j.velocity, j.torque, j.temperature)) return FaultReason::non_finite_input;
     }
     for (int i = 0; i < N; ++i) {
       const hal::JointState<S>& j = joints[std::size_t(i)];

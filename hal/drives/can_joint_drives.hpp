@@ -324,6 +324,9 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
     TxCounters tx{};
     // MIT
     std::uint8_t mit_error = 0;
+    bool mit_have_position = false;
+    S mit_last_position = S(0);  ///< the last reply's position as sent, within +-p_max [rad]
+    std::int64_t mit_wraps = 0;  ///< whole spans of 2 p_max the motor has turned past the range
     // GM6020
     bool gm_have_angle = false;
     std::uint16_t gm_last_raw = 0;
@@ -373,7 +376,7 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
     if (j.counters.rx.count(protocols::mit::decode_reply(rf.frame, j.cfg.mit_variant, j.cfg.mit_limits, r)) !=
         protocols::Reject::none)
       return;
-    set_motion(j, r.position, r.velocity, rf.timestamp_ns);
+    set_motion(j, mit_unwrap(j, r.position), r.velocity, rf.timestamp_ns);
     j.state.torque = joint_torque_of_motor(j.cfg, r.torque);
     if (r.has_temperature) {
       const std::int16_t t = r.temperature_rotor > r.temperature_mos ? r.temperature_rotor : r.temperature_mos;
@@ -390,6 +393,34 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
       j.state.fault = DriveFault::none;
       j.state.fault_code = 0;
     }
+  }
+
+  /// x rounded to the nearest whole number (no libm on the MCU); 0 beyond +-1e9, where a zero
+  /// offset that far off has no nearest turn to speak of.
+  static std::int64_t nearest_whole(S x) {
+    if (!(x < S(1e9) && x > S(-1e9))) return 0;
+    return std::int64_t(x >= S(0) ? x + S(0.5) : x - S(0.5));
+  }
+
+  /// The motor angle of an MIT reply: the 16-bit position holds +-p_max only, so a motor that
+  /// turns past the range reappears at its other end (a continuous joint, or gear_ratio * joint
+  /// range above 2 p_max). A step of more than p_max (half the span) between two replies is
+  /// taken as such a wrap (valid below p_max per reply interval: 12 500 rad/s at 1 kHz for the
+  /// listed motors), whole spans kept as an integer so float keeps its resolution. The first
+  /// reply is put in the span nearest the zero offset (for a zero offset within the range: the
+  /// reply as sent), as the GM6020's first feedback is.
+  S mit_unwrap(Joint& j, S p) {
+    const S span = S(2) * j.cfg.mit_limits.p_max;
+    if (j.mit_have_position) {
+      const S step = p - j.mit_last_position;
+      if (step > j.cfg.mit_limits.p_max) --j.mit_wraps;
+      if (step < -j.cfg.mit_limits.p_max) ++j.mit_wraps;
+    } else {
+      j.mit_wraps = nearest_whole((j.cfg.zero_offset - p) / span);
+    }
+    j.mit_have_position = true;
+    j.mit_last_position = p;
+    return S(j.mit_wraps) * span + p;
   }
 
   void handle_gm6020(Joint& j, const ReceivedFrame& rf) {
@@ -410,8 +441,7 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
       // The first feedback: the whole turns that put the rotor nearest its zero offset. A
       // single-turn encoder cannot tell more; a gimbal powers up within half a motor turn of
       // home (else a joint resting at -0.1 deg would read 359.9 deg and trip its limit).
-      const S d = (j.cfg.zero_offset - fb.angle) / kTwoPi;
-      j.gm_turns = int(d >= S(0) ? d + S(0.5) : d - S(0.5));
+      j.gm_turns = nearest_whole((j.cfg.zero_offset - fb.angle) / kTwoPi);
     }
     j.gm_have_angle = true;
     j.gm_last_raw = fb.angle_raw;

@@ -1,13 +1,14 @@
 // An emulated MIT-mode motor (Ben Katz controller, CubeMars AK, Damiao DM-J) on the wire:
 // commands on its CAN ID, the special frames (FC enter / FD exit motor mode, FE set zero, FB
 // clear error), t_ff + kp (p_des - p) + kd (v_des - v) clamped to its torque range as the motor
-// torque while in motor mode, one reply per frame received on its master ID, CAN timeout,
-// injectable fault. The gimbal (gimbal.hpp) feeds it the plant's motor state.
+// torque while in motor mode, one reply per frame received on its master ID (its position
+// wrapped into +-p_max, as the 16-bit field holds it), CAN timeout, injectable fault. The gimbal (gimbal.hpp) feeds it the plant's motor state.
 #pragma once
 
 #include "common.hpp"
 #include "hal/protocols/mit.hpp"
 
+#include <cmath>
 #include <cstdint>
 
 namespace gimbal::sim::emulated {
@@ -87,7 +88,7 @@ template <typename S> class EmulatedMitMotor {
   protocols::mit::Reply<S> reply(const MotorState<S>& m) const {
     protocols::mit::Reply<S> r;
     r.motor_id = static_cast<std::uint8_t>(variant_ == protocols::mit::Variant::damiao ? (id_ & 0x0F) : (id_ & 0xFF));
-    r.position = m.position - zero_shift_;
+    r.position = within_range(m.position - zero_shift_);
     r.velocity = m.velocity;
     r.torque = m.torque;
     const std::uint32_t err = error_code(m);
@@ -110,6 +111,17 @@ template <typename S> class EmulatedMitMotor {
         break;
     }
     return r;
+  }
+
+  /// A motor angle as the reply's 16-bit field can hold it: past +-p_max it reappears at the
+  /// other end of the range, a span of 2 p_max on (a Ben Katz controller's unclamped packing
+  /// wraps the code by 65536 counts instead, one count more per wrap; neither is verified on
+  /// hardware here, docs/drives.md). The firmware unwraps it (hal/drives/can_joint_drives.hpp).
+  S within_range(S p) const {
+    const S l = limits_.p_max;
+    if (!(p > l || p < -l)) return p;
+    const S span = S(2) * l;
+    return p - span * std::floor((p + l) / span);
   }
 
   /// Sends the replies owed (one per accepted frame) with the state m.

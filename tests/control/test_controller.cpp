@@ -11,6 +11,7 @@ using namespace gimbal::control;
 using gimbal::test::kMs;
 
 template <typename S> class ControllerTest : public ::testing::Test {};
+template <typename S> constexpr double pick(double f, double d) { return std::is_same_v<S, float> ? f : d; }
 using Scalars = ::testing::Types<float, double>;
 TYPED_TEST_SUITE(ControllerTest, Scalars, gimbal::test::ScalarNames);
 
@@ -90,6 +91,47 @@ TYPED_TEST(ControllerTest, AStillJointLeavesNoSubnormalState) {
 
 // Each condition, set on one tick, is seen within 2 ticks: fault, the reason named, torque
 // zero and drives off.
+// A drive's reply is up to a tick old when the tick reads it (over a bus: sent after the last
+// command). The tick carries each joint's angle to its own instant at the joint's rate: a rig fed
+// the state of 3 ms ago, stamped so, commands what a rig fed the present state does; a state
+// stamped in the future is taken as it is. Positive control: the old state stamped as present.
+TYPED_TEST(ControllerTest, JointStatesAreCarriedToTheTicksInstant) {
+  using S = TypeParam;
+  const std::int64_t age = 3 * kMs;
+  const VecN<double, 3> rate(1.5, -0.4, 0.7);  // rad/s, every joint turning
+  Rig<S> late, now, future, stale;
+  for (Rig<S>* r : {&late, &now, &future, &stale}) r->run_until_active();
+  const double t_start = double(now.t) * 1e-9;
+  auto states = [&](double t_of, std::int64_t stamp) {
+    hal::JointStates<S, 3> j = test::resting_joints<S, 3>(VecN<double, 3>(rate * (t_of - t_start)), stamp);
+    for (int i = 0; i < 3; ++i) j[std::size_t(i)].velocity = S(rate(i));
+    return j;
+  };
+  double worst = 0, worst_future = 0, worst_stale = 0;
+  for (int k = 0; k < 100; ++k) {
+    Rig<S>* rigs[] = {&late, &now, &future, &stale};
+    for (Rig<S>* r : rigs) {
+      r->t += kMs;
+      r->in.now_ns = r->t;
+      r->in.imu = test::resting_imu<S>(r->R, r->t);
+      r->in.imu_new = true;
+    }
+    const double t = double(now.t) * 1e-9;
+    late.in.joints = states(t - 3e-3, now.t - age);
+    now.in.joints = states(t, now.t);
+    future.in.joints = states(t, now.t + kMs);
+    stale.in.joints = states(t - 3e-3, now.t);
+    const VecN<double, 3> want = now.ctl.tick(now.in).torque.template cast<double>();
+    worst = std::max(worst, (late.ctl.tick(late.in).torque.template cast<double>() - want).norm());
+    worst_future = std::max(worst_future, (future.ctl.tick(future.in).torque.template cast<double>() - want).norm());
+    worst_stale = std::max(worst_stale, (stale.ctl.tick(stale.in).torque.template cast<double>() - want).norm());
+    ASSERT_EQ(late.ctl.state(), hal::Lifecycle::active);
+  }
+  EXPECT_LT(worst, pick<S>(1e-7, 1e-12));  // measured 9e-9 N m (float), below 1e-15 (double)
+  EXPECT_EQ(worst_future, 0.0);
+  EXPECT_GT(worst_stale, 1e-5);  // positive control: measured 7.6e-5 N m (the gravity torque of 4.5 mrad)
+}
+
 template <typename S> void expect_fault_within_two_ticks(Rig<S>& rig, FaultReason want,
                                                          const std::function<void(Inputs<S, 3>&)>& spoil,
                                                          bool imu = true) {

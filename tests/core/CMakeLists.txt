@@ -1,6 +1,6 @@
 # Suites of firmware/core (Lie groups, kinematics, dynamics, allocation-freedom, the seed's
 # corrections). Each runs for float and double.
-set(suites lie sincos smooth_sign kinematics dynamics allocation seed_corrections)
+set(suites lie sincos smooth_sign long_division kinematics dynamics allocation seed_corrections)
 foreach(suite ${suites})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${suite}.cpp)
     # The allocation suite defines EIGEN_RUNTIME_NO_MALLOC (tests/support/alloc_hook.hpp): it

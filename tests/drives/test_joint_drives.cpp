@@ -318,6 +318,48 @@ TYPED_TEST(JointDrives, MitReplyWithDirectionOffsetAndGear) {
   EXPECT_EQ(s[1].fault, DriveFault::communication);
 }
 
+TYPED_TEST(JointDrives, MitPositionIsUnwrappedPastItsRange) {
+  using S = TypeParam;
+  // The reply's position holds +-12.5 rad (DM4310 24 V): a motor that turns on reappears at the
+  // other end. Motor angles as the motor sends them, and as the unwrapped sequence reads them;
+  // joint = -1 * (motor - 0.3) / 2 (the reference joint 1).
+  const double span = 25.0, p_step = span / 65535;
+  const double sent[] = {12.0, 12.4, -12.4, -11.0, 0.0, 12.4, -12.4, 12.4, 0.0, -12.4, 12.4};
+  const double unwrapped[] = {12.0, 12.4, 12.6, 14.0, 25.0, 37.4, 37.6, 37.4, 25.0, 12.6, 12.4};
+  const auto joint = [](double motor) { return -(motor - 0.3) / 2; };
+  Rig<S> rig(reference_config<S>());
+  for (std::size_t i = 0; i < std::size(sent); ++i) {
+    rig.peer_send(damiao_reply<S>(S(sent[i]), S(0), S(0)));
+    rig.poll();
+    EXPECT_NEAR(double(rig.states()[0].position), joint(unwrapped[i]), p_step) << i;
+  }
+  // Backwards below the range from a fresh rig: -12 then 12.4 is one span down.
+  Rig<S> back(reference_config<S>());
+  back.peer_send(damiao_reply<S>(S(-12.0), S(0), S(0)));
+  back.peer_send(damiao_reply<S>(S(12.4), S(0), S(0)));
+  back.poll();
+  EXPECT_NEAR(double(back.states()[0].position), joint(-12.6), p_step);
+  // Many turns in steps of 2 rad (a continuous yaw): each reply is absolute within the range, so
+  // the error stays one code step, in float too.
+  Rig<S> spin(reference_config<S>());
+  double motor = 0;
+  for (int k = 0; k < 1000; ++k) {
+    motor += 2.0;
+    const double in_range = motor - span * std::floor((motor + 12.5) / span);
+    spin.peer_send(damiao_reply<S>(S(in_range), S(0), S(0)));
+    spin.poll();
+  }
+  EXPECT_NEAR(double(spin.states()[0].position), joint(motor), p_step + std::abs(joint(motor)) * (sizeof(S) == 4 ? 2e-7 : 1e-15));
+  // The first reply is put in the span nearest the zero offset: with the zero at 12 rad, a motor
+  // just past the range's end (sent as -12.4) is 0.6 rad past the zero, not 24.4 rad before it.
+  auto c = reference_config<S>();
+  c.joints[0].zero_offset = S(12);
+  Rig<S> near_end(c);
+  near_end.peer_send(damiao_reply<S>(S(-12.4), S(0), S(0)));
+  near_end.poll();
+  EXPECT_NEAR(double(near_end.states()[0].position), -(12.6 - 12) / 2, p_step);
+}
+
 TYPED_TEST(JointDrives, Gm6020FeedbackMapping) {
   using S = TypeParam;
   Rig<S> rig(reference_config<S>());

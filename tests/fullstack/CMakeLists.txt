@@ -1,5 +1,7 @@
 # The full-stack tests (docs/emulation.md):
 # - fullstack_sil_can (label sil): `gimbal sim --can-config` on the short hover, in-process;
+# - fullstack_sil_mit_spin (label sil): the same on spin_mit.toml with the shipped Damiao MIT
+#   configuration (a continuous yaw past the MIT position range);
 # - emulate_vcan (label vcan, inside UML): `gimbal emulate --can vcan0` alone for 1 s;
 # - fullstack_vcan (label vcan, inside UML): `gimbal emulate --can vcan0 --lockstep` and
 #   `gimbal-fw --lockstep` as two processes in simulated time (hal/lockstep.hpp), plain and under
@@ -18,6 +20,15 @@ if(TARGET gimbal)
            COMMAND gimbal sim --scenario ${_fs}/hover_short.toml --can-config ${_fs}/gimbal_vcan.toml --json --no-progress)
   set_tests_properties(fullstack_sil_can PROPERTIES LABELS "sil;cli"
                        PASS_REGULAR_EXPRESSION "\"can\":.*\"hold_error_deg\".*\"control_hz\":500.0.*\"expectations_met\":true")
+  # A continuous yaw on Damiao MIT drives turned past the reply's +-12.5 rad range (unwrapped by
+  # the drives) at 120 deg/s with autopilot aiding over a 333 Hz bus (the joint states carried to
+  # the tick's instant): spin_mit.toml's bound, 0.15 deg (28 deg and 0.25 deg without either).
+  add_test(NAME fullstack_sil_mit_spin
+           COMMAND gimbal sim --scenario ${_fs}/spin_mit.toml
+                   --can-config ${PROJECT_SOURCE_DIR}/firmware/targets/linux/configs/dm4310_3axis_dronecan_imu.toml
+                   --json --no-progress)
+  set_tests_properties(fullstack_sil_mit_spin PROPERTIES LABELS "sil;cli"
+                       PASS_REGULAR_EXPRESSION "\"expectations_met\":true")
 endif()
 if(TARGET gimbal AND TARGET gimbal_socketcan AND TARGET gimbal_posix)
   # The emulator alone on vcan0 in real time: RawIMU at 500 Hz for 1 plant second.

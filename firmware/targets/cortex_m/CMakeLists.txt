@@ -23,7 +23,7 @@ add_custom_target(gimbal_generated_model DEPENDS ${GIMBAL_GENERATED_DIR}/model_g
 
 add_library(gimbal_cortex_m STATIC startup.cpp semihosting.cpp)
 target_include_directories(gimbal_cortex_m PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${GIMBAL_GENERATED_DIR})
-target_link_libraries(gimbal_cortex_m PRIVATE gimbal_warnings gimbal_freestanding)
+target_link_libraries(gimbal_cortex_m PRIVATE gimbal_core gimbal_warnings gimbal_freestanding)
 add_dependencies(gimbal_cortex_m gimbal_generated_model)
 
 # gimbal_image(TARGET STACK_BYTES [NO_DOUBLE]): link TARGET as a bare-metal image for QEMU
@@ -37,12 +37,13 @@ function(gimbal_image target stack)
   # -O3: Eigen's fixed-size code needs the inlining (the 3-axis tick costs 10,468 instructions at
   # -O2, 39,700 at -Os, 6,900 at -O3); -ffp-contract=fast: the FPv4's fused multiply-add (std=c++17
   # alone leaves every a * b + c as two roundings and two instructions); -fno-math-errno: sqrtf
-  # is the VSQRT instruction, not a call that may set errno. --param=inline-unit-growth=33 (GCC's
+  # is the VSQRT instruction, not a call that may set errno. --param=inline-unit-growth=38 (GCC's
   # default 40): at -O3 the inliner spends whatever a change saves on more inlining until the unit
-  # has grown by this share, so the image's flash follows the parameter: 33 holds both budgets
-  # with GCC 12.2 (64 KiB flash, 6,000 instructions per tick: 65,500 B and 5,996; 40: 66,860 B
-  # and 5,865, 30: 64,748 B and 6,066). docs/performance.md has the figures.
-  target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno --param=inline-unit-growth=33)
+  # has grown by this share, so the image's flash follows the parameter. 38 holds both budgets
+  # with GCC 12.2 and a margin on each (64 KiB flash, 6,000 instructions per tick): 65,324 B and
+  # 5,841 (session 19; 33: 64,764 B and 5,971, 36: 65,332 and 5,927, 40: 66,596 and 5,807).
+  # docs/performance.md has the figures.
+  target_compile_options(${target} PRIVATE -O3 -ffp-contract=fast -fno-math-errno --param=inline-unit-growth=38)
   target_link_options(${target} PRIVATE
     -T${PROJECT_SOURCE_DIR}/firmware/targets/cortex_m/mps2_an386.ld -Wl,--defsym=_stack_size=${stack}
     -nostartfiles --specs=nano.specs

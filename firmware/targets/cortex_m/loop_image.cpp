@@ -7,6 +7,7 @@
 #include "semihosting.hpp"
 
 #include "control/loop.hpp"
+#include "core/long_division.hpp"
 
 #include <cstdint>
 
@@ -103,12 +104,14 @@ gimbal::control::Controller<S, N> g_controller;
   }
   const bool finite = g_drives.last.allFinite();
   Line().str("loop image: ").i64(kTicks).str(" ticks, ").i64(active).str(" active, torque finite: ").str(finite ? "yes" : "no").end();
+  std::uint64_t mean = sum * kInstructionsPerCount;
+  if (active > 0) gimbal::long_divide(mean, static_cast<std::uint32_t>(active));  // 32-bit divisions only
   if (active > 0)
     Line()
         .str("instructions per active tick: min ")
         .u64(std::uint64_t(lo) * kInstructionsPerCount)
         .str(" mean ")
-        .u64(sum * kInstructionsPerCount / std::uint64_t(active))
+        .u64(mean)
         .str(" max ")
         .u64(std::uint64_t(hi) * kInstructionsPerCount)
         .end();

@@ -1,5 +1,7 @@
 #include "semihosting.hpp"
 
+#include "core/long_division.hpp"
+
 namespace gimbal::semihosting {
 namespace {
 
@@ -39,8 +41,7 @@ Line& Line::u64(std::uint64_t v) {
   char d[21];
   int k = 0;
   do {
-    d[k++] = static_cast<char>('0' + v % 10);
-    v /= 10;
+    d[k++] = static_cast<char>('0' + long_divide(v, 10));
   } while (v != 0);
   while (k > 0) put(d[--k]);
   return *this;
