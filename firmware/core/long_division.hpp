@@ -23,8 +23,14 @@ namespace gimbal {
   return r;
 }
 
-/// floor(a / d) for any a (also negative; INT64_MIN only with d > 1), 0 < d < 2^24.
+/// floor(a / d) for any a (also negative; INT64_MIN only with d > 1), 0 < d < 2^24. By
+/// long_divide on 32-bit targets; where the CPU divides 64 bits itself (x86-64, aarch64: one
+/// instruction, several times faster than eight 32-bit ones) by the compiler's division.
 inline std::int64_t floor_divide(std::int64_t a, std::uint32_t d) {
+#if UINTPTR_MAX > 0xFFFFFFFFu
+  const std::int64_t q = a / std::int64_t(d);
+  return q * std::int64_t(d) > a ? q - 1 : q;
+#else
   if (a >= 0) {
     std::uint64_t v = static_cast<std::uint64_t>(a);
     long_divide(v, d);
@@ -34,6 +40,7 @@ inline std::int64_t floor_divide(std::int64_t a, std::uint32_t d) {
   std::uint64_t v = 0 - static_cast<std::uint64_t>(a);
   const std::uint32_t r = long_divide(v, d);
   return -static_cast<std::int64_t>(v) - (r != 0 ? 1 : 0);
+#endif
 }
 
 }  // namespace gimbal
