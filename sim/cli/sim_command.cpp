@@ -270,6 +270,8 @@ int run_sim(const SimOptions& o, std::ostream& out, std::ostream& err) {
       c.system = host::load_system_config<double, 3>(o.can_config);
       c.reply_delay_us = o.reply_us;
       can = c;
+      for (const std::string& w : sil::can_warnings(sc, c.system.imu.enabled ? c.system.imu.rate_hz : 0.0))
+        err << "gimbal sim: warning: " << sc.file << ": " << w << '\n';
     } catch (const std::exception& e) {
       err << "gimbal sim: " << e.what() << '\n';
       return 2;

@@ -251,6 +251,19 @@ std::vector<std::string> scenario_warnings(const Scenario& sc) {
   return w;
 }
 
+std::vector<std::string> can_warnings(const Scenario& sc, double raw_imu_rate_hz) {
+  std::vector<std::string> w;
+  if (raw_imu_rate_hz > 0 && sc.imu_rate_hz < 2 * raw_imu_rate_hz) {
+    std::ostringstream s;
+    s << "imu.rate_hz: the IMU samples at " << sc.imu_rate_hz << " Hz, below twice its RawIMU rate ("
+      << raw_imu_rate_hz << " Hz): the node sends its newest sample, up to a sample period old, and the "
+      << "firmware reads that one alone, stamped at its receipt; the rate loop may ring (docs/performance.md, "
+      << "a continuous yaw on MIT drives): sample at twice the RawIMU rate or more";
+    w.push_back(s.str());
+  }
+  return w;
+}
+
 Scenario load_scenario(const std::string& path) {
   std::string text;
   try {

@@ -537,6 +537,20 @@ TEST(Scenario, WarnsOfVibrationAboveTheImusNyquistFrequency) {
     EXPECT_TRUE(sil::scenario_warnings(sil::load_scenario(kSource + "/sim/scenarios/" + f + ".toml")).empty()) << f;
 }
 
+// Over CAN, a sensor slower than twice its RawIMU rate gets a warning (it rang at 333 / 333 Hz);
+// the shipped scenarios through the shipped bus-IMU configurations none.
+TEST(Scenario, WarnsOfAnImuSensorNotFasterThanItsRawImu) {
+  const auto at = [](const char* rate) { return sil::parse_scenario(base_scenario() + "[imu]\nrate_hz = " + rate + "\n", "c.toml"); };
+  const std::vector<std::string> w = sil::can_warnings(at("333"), 333);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("RawIMU rate (333 Hz)"), std::string::npos) << w[0];
+  EXPECT_EQ(sil::can_warnings(at("500"), 333).size(), 1u);
+  EXPECT_TRUE(sil::can_warnings(at("1000"), 333).empty());
+  EXPECT_TRUE(sil::can_warnings(at("333"), 0).empty());  // no bus IMU
+  for (const char* f : {"hover", "manoeuvre", "steps", "lookdown_pan", "fault"})
+    EXPECT_TRUE(sil::can_warnings(sil::load_scenario(kSource + "/sim/scenarios/" + f + ".toml"), 333).empty()) << f;
+}
+
 TEST(SimCommand, ExitCodesAndJson) {
   std::ostringstream out, err;
   cli::SimOptions o;
