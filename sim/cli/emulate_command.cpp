@@ -412,6 +412,8 @@ int run_emulate(const EmulateOptions& o, std::ostream& out, std::ostream& err) {
     err << "gimbal emulate: " << e.what() << '\n';
     return 2;
   }
+  for (const std::string& w : sil::can_warnings(sc, config.imu.enabled ? config.imu.rate_hz : 0.0))
+    err << "gimbal emulate: warning: " << sc.file << ": " << w << '\n';
   std::ofstream log;
   if (!o.candump.empty()) {
     log.open(o.candump);
