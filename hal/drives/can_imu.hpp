@@ -1,6 +1,7 @@
 // The tool-frame IMU over DroneCAN: uavcan.equipment.ahrs.RawIMU from one configured node,
-// classic multi-frame or CAN FD single-frame (dronecan::Receiver reassembles both), rotated
-// into {t}. Freestanding, fixed size, no heap.
+// classic multi-frame or CAN FD single-frame (dronecan::Receiver reassembles both), its
+// integrals' mean (or latest sample) rotated into {t}, stamped by the node's clock through the
+// tracked offset (docs/drives.md). Freestanding, fixed size, no heap.
 #pragma once
 
 #include "../can_config.hpp"
@@ -53,8 +54,9 @@ template <typename S> class CanImu final : public ImuSource<S> {
 
   /// Takes a received frame. False when it is not a RawIMU message frame (not ours); true
   /// when it is, whether it came from the configured node (fed to the reassembly) or not
-  /// (refused, counted unknown_node). The sample's timestamp is the receive time of the frame
-  /// that completes the transfer.
+  /// (refused, counted unknown_node). The sample's timestamp is its instant by the node's own
+  /// stamp on our clock (sample_instant), or the receive time of the frame that completes the
+  /// transfer when the node's stamp is unusable.
   bool handle(const ReceivedFrame& rf) {
     if (error_ != ConfigError::none) return false;
     const CanFrame& f = rf.frame;
@@ -70,11 +72,22 @@ template <typename S> class CanImu final : public ImuSource<S> {
     protocols::dronecan::RawImu<S> m;
     if (counters_.count(protocols::dronecan::decode_raw_imu(t.payload, t.len, !t.fd, m)) != protocols::Reject::none)
       return true;
-    const Vec3<S> gyro(m.rate_gyro_latest[0], m.rate_gyro_latest[1], m.rate_gyro_latest[2]);
-    const Vec3<S> accel(m.accelerometer_latest[0], m.accelerometer_latest[1], m.accelerometer_latest[2]);
+    // The means over the integration interval where the node sends it (every sample of a sensor
+    // faster than this loop counts, and in float32 rather than the latest's float16), else the
+    // latest sample. Stamped at the node's instant, the interval's end (the supervisor's IMU
+    // timeout then runs from the newest sensor sample; the mean is of half the interval before,
+    // which imu_latency may add: docs/drives.md).
+    const S T = m.integration_interval;
+    const bool means = T > S(0) && T <= kMaxIntervalS;
+    Vec3<S> gyro, accel;
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k);
+      gyro(k) = means ? m.rate_gyro_integral[i] / T : m.rate_gyro_latest[i];
+      accel(k) = means ? m.accelerometer_integral[i] / T : m.accelerometer_latest[i];
+    }
     sample_.gyro = rotation_ * gyro;
     sample_.accel = rotation_ * accel;
-    sample_.timestamp_ns = rf.timestamp_ns;
+    sample_.timestamp_ns = sample_instant(m.timestamp_usec, rf.timestamp_ns);
     sample_.valid = true;
     have_ = true;
     fresh_ = true;
@@ -94,6 +107,36 @@ template <typename S> class CanImu final : public ImuSource<S> {
   const Eigen::Matrix<S, 3, 3>& rotation() const { return rotation_; }
 
  private:
+  /// The sample's instant on our clock, from the node's own stamp (RawIMU's timestamp_usec: the
+  /// sample's instant on the node's clock) and the clocks' offset, tracked as the least (receipt
+  /// - node time) seen: the fastest delivery's. The stamp is then the sample's instant plus the
+  /// bus's least delay (what imu_latency configures), not plus the age at which the node happened
+  /// to publish it (a sensor not synchronised with the publication: up to a sample period, which
+  /// the latency compensation would not see). The least rises by at most 200 ppm of the time
+  /// between samples, so a node clock up to that much slower than ours is followed; a sample that
+  /// would be stamped more than kReanchorNs before its receipt restarts the tracking. A node that
+  /// sends 0 (unknown), a stamp that does not advance (a node that rebooted, or never fills it)
+  /// or one past 2^53 us is stamped at its receipt, as before session 19.
+  TimeNs sample_instant(std::uint64_t node_us, TimeNs received_ns) {
+    const bool usable = node_us != 0 && node_us < (std::uint64_t(1) << 53) && (!have_offset_ || node_us > last_node_us_);
+    last_node_us_ = node_us;
+    if (!usable) {
+      have_offset_ = false;
+      return received_ns;
+    }
+    const TimeNs node_ns = static_cast<TimeNs>(node_us) * 1000;
+    const TimeNs lag = received_ns - node_ns;  // the offset plus this delivery's delay
+    if (!have_offset_ || lag > offset_ns_ + kReanchorNs) {
+      offset_ns_ = lag;
+    } else {
+      const TimeNs risen = offset_ns_ + (received_ns - last_received_ns_) / 5000;  // 200 ppm
+      offset_ns_ = lag < risen ? lag : risen;
+    }
+    have_offset_ = true;
+    last_received_ns_ = received_ns;
+    return node_ns + offset_ns_;
+  }
+
   ConfigError validate() const {
     if (cfg_.node_id < 1 || cfg_.node_id > 127) return ConfigError::bad_node_id;
     if (cfg_.timeout_ns <= 0) return ConfigError::bad_timeout;
@@ -121,6 +164,12 @@ template <typename S> class CanImu final : public ImuSource<S> {
   ImuSample<S> sample_{};
   bool have_ = false;
   bool fresh_ = false;
+  // sample_instant's clock offset tracking.
+  static constexpr TimeNs kReanchorNs = 100'000'000;
+  static constexpr S kMaxIntervalS = S(0.1);  ///< longer integration intervals are not taken as means
+  bool have_offset_ = false;
+  TimeNs offset_ns_ = 0, last_received_ns_ = 0;
+  std::uint64_t last_node_us_ = 0;
   bool stale_reported_ = false;
   protocols::RejectCounters counters_{};
   std::uint32_t samples_ = 0;

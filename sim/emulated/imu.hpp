@@ -23,6 +23,11 @@ template <typename S> struct ImuOptions {
   std::uint8_t raw_imu_priority = 16;
   std::uint8_t node_status_priority = 16;
   hal::TimeNs node_status_period_ns = 1'000'000'000;
+  /// The node's own clock, which RawIMU's timestamp_usec reads: the plant's time times
+  /// (1 + ppm 1e-6), plus the offset (a node booted before the plant's time 0, its crystal fast by
+  /// 20 ppm): the firmware must not take it for its own (hal/drives/can_imu.hpp).
+  hal::TimeNs node_clock_offset_ns = 3'210'987'000;
+  double node_clock_ppm = 20;
 };
 
 template <typename S> class EmulatedImu {
@@ -66,7 +71,8 @@ template <typename S> class EmulatedImu {
   /// The RawIMU message of the newest sample, with the integrals since the previous one published.
   RawImu message() const {
     RawImu m;
-    m.timestamp_usec = std::uint64_t(latest_.timestamp_ns / 1000) & ((std::uint64_t(1) << 56) - 1);
+    const double node_ns = double(latest_.timestamp_ns) * (1 + options_.node_clock_ppm * 1e-6) + double(options_.node_clock_offset_ns);
+    m.timestamp_usec = std::uint64_t(node_ns > 0 ? node_ns * 1e-3 : 0) & ((std::uint64_t(1) << 56) - 1);
     m.integration_interval = interval_;
     const Vec3<S> g = to_imu_axes(latest_.gyro), a = to_imu_axes(latest_.accel);
     for (int k = 0; k < 3; ++k) {

@@ -256,9 +256,9 @@ std::vector<std::string> can_warnings(const Scenario& sc, double raw_imu_rate_hz
   if (raw_imu_rate_hz > 0 && sc.imu_rate_hz < 2 * raw_imu_rate_hz) {
     std::ostringstream s;
     s << "imu.rate_hz: the IMU samples at " << sc.imu_rate_hz << " Hz, below twice its RawIMU rate ("
-      << raw_imu_rate_hz << " Hz): the node sends its newest sample, up to a sample period old, and the "
-      << "firmware reads that one alone, stamped at its receipt; the rate loop may ring (docs/performance.md, "
-      << "a continuous yaw on MIT drives): sample at twice the RawIMU rate or more";
+      << raw_imu_rate_hz << " Hz): each RawIMU then carries one or two sensor samples, the newest up to a "
+      << "sample period old, and the rate loop's delay grows by up to that period; at a 333 Hz loop it may ring "
+      << "(docs/performance.md, a continuous yaw on MIT drives): sample at twice the RawIMU rate or more";
     w.push_back(s.str());
   }
   return w;

@@ -171,12 +171,18 @@ inline CanFrame odrive_heartbeat(int node, std::uint32_t axis_error, std::uint8_
 /// The frames of one RawIMU transfer from node `source` (classic with TAO, or CAN FD).
 template <typename S>
 std::vector<CanFrame> raw_imu_frames(std::uint8_t source, std::uint8_t tid, const std::array<S, 3>& gyro,
-                                     const std::array<S, 3>& accel, bool fd = false) {
+                                     const std::array<S, 3>& accel, bool fd = false, std::uint64_t node_us = 123456,
+                                     S interval = S(0), const std::array<S, 3>& gyro_mean = {},
+                                     const std::array<S, 3>& accel_mean = {}) {
   dc::RawImu<S> m;
-  m.timestamp_usec = 123456;
-  m.integration_interval = S(0.001);
+  m.timestamp_usec = node_us;
+  m.integration_interval = interval;  // 0: no integrals (CanImu takes the latest sample)
   m.rate_gyro_latest = gyro;
   m.accelerometer_latest = accel;
+  for (std::size_t i = 0; i < 3; ++i) {
+    m.rate_gyro_integral[i] = gyro_mean[i] * interval;
+    m.accelerometer_integral[i] = accel_mean[i] * interval;
+  }
   std::uint8_t payload[160];
   const std::size_t n = dc::encode_raw_imu(m, !fd, payload, sizeof payload);
   std::vector<CanFrame> frames(16);

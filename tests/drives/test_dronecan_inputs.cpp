@@ -1,6 +1,6 @@
 // CanImu and CanCommandInput over the loopback bus: RawIMU from the configured node (classic
-// multi-frame and CAN FD single frame), rotated into {t}, stamped with the last frame's receive
-// time, refused from other nodes, hostile transfers (bad CRC, toggle errors, NaN) counted,
+// multi-frame and CAN FD single frame), rotated into {t}, stamped at its instant by the node's
+// clock (or at the last frame's receive time), refused from other nodes, hostile transfers (bad CRC, toggle errors, NaN) counted,
 // timeouts; AngularCommand source and gimbal filtering, normalisation and norm check, rate
 // limit; our Status and NodeStatus published at their rates. float and double.
 #include "drives_support.hpp"
@@ -147,6 +147,82 @@ TYPED_TEST(DroneCanInputs, ImuSampleGoesInvalidAfterItsTimeout) {
   rig.poll();
   ASSERT_TRUE(rig.backend.imu().read(s));
   EXPECT_TRUE(s.valid);
+}
+
+// With its integrals (integration_interval > 0) RawIMU's sample is their mean over the interval:
+// every sensor sample behind it counts, in float32, where the latest alone is one sample in
+// float16. Without (0), or over an interval longer than 0.1 s, the latest.
+TYPED_TEST(DroneCanInputs, RawImuIntegralsGiveTheMeanOverTheInterval) {
+  using S = TypeParam;
+  Rig<S> rig(rotated_config<S>());
+  const std::array<S, 3> mean_gyro{S(0.3), S(-0.7), S(1.1)}, mean_accel{S(0.1), S(-0.2), S(-9.7)};
+  for (const CanFrame& f : raw_imu_frames<S>(10, 0, kGyro<S>, kAccel<S>, false, 123456, S(0.003), mean_gyro, mean_accel))
+    rig.peer_send(f);
+  rig.poll();
+  hal::ImuSample<S> s;
+  ASSERT_TRUE(rig.backend.imu().read(s));
+  const double tol = sizeof(S) == 4 ? 1e-6 : 1e-6;  // the integrals travel as float32
+  EXPECT_NEAR(double(s.gyro.x()), 0.7, tol);  // rotated: -(IMU y)
+  EXPECT_NEAR(double(s.gyro.y()), 0.3, tol);
+  EXPECT_NEAR(double(s.gyro.z()), 1.1, tol);
+  EXPECT_NEAR(double(s.accel.x()), 0.2, tol);
+  EXPECT_NEAR(double(s.accel.y()), 0.1, tol);
+  EXPECT_NEAR(double(s.accel.z()), -9.7, 1e-5);
+  // An interval of 0.2 s is not taken as one: the latest sample.
+  for (const CanFrame& f : raw_imu_frames<S>(10, 1, kGyro<S>, kAccel<S>, false, 126456, S(0.2), mean_gyro, mean_accel))
+    rig.peer_send(f);
+  rig.poll();
+  ASSERT_TRUE(rig.backend.imu().read(s));
+  expect_rotated_sample(s);
+}
+
+// A node whose sensor is not synchronised with its publication sends each sample some time after
+// its instant (here 0 to 2.9 ms, plus the transfer's 0.8 ms): stamped at receipt, the samples
+// jitter by that much. RawIMU carries the node's own stamp; CanImu tracks the clocks' offset as
+// the fastest delivery's and stamps each sample at its instant plus that least delay. Node clocks
+// 50 ppm fast and 150 ppm slow against ours are followed; a node that reboots (its clock going
+// back) or sends 0 is stamped at receipt.
+TYPED_TEST(DroneCanInputs, RawImuIsStampedAtItsInstantByTheNodesClock) {
+  using S = TypeParam;
+  for (const double ppm : {50.0, -150.0}) {
+    Rig<S> rig(rotated_config<S>());
+    std::uint32_t lcg = 12345;
+    double worst = 0, worst_receipt = 0;
+    const std::int64_t least = 800'000;  // the transfer [ns]: the least delay of every sample
+    for (int k = 1; k <= 3000; ++k) {
+      const std::int64_t instant = std::int64_t(k) * 3'000'000;  // our clock [ns]
+      lcg = lcg * 1103515245u + 12345u;
+      const std::int64_t age = k % 7 == 0 ? 0 : std::int64_t((lcg >> 8) % 2'900'000);
+      const double node_ns = double(instant) * (1 + ppm * 1e-6) + 5e9;
+      rig.clock.t = instant + age + least;
+      for (const CanFrame& f : raw_imu_frames<S>(10, std::uint8_t(k & 31), kGyro<S>, kAccel<S>, false,
+                                                 std::uint64_t(node_ns * 1e-3)))
+        rig.peer_send(f);
+      rig.poll();
+      hal::ImuSample<S> s;
+      ASSERT_TRUE(rig.backend.imu().read(s)) << k;
+      if (k > 7) worst = std::max(worst, std::abs(double(s.timestamp_ns - (instant + least))));
+      worst_receipt = std::max(worst_receipt, double(rig.clock.t - (instant + least)));
+    }
+    // Within 10 us (measured 5.2): the node's whole microseconds, and the offset's rise of up to
+    // 200 ppm of 3 ms per sample between the fastest deliveries (every 7th sample).
+    EXPECT_LT(worst, 10'000.0) << ppm << " ppm";
+    EXPECT_GT(worst_receipt, 2'800'000.0);  // what receipt stamping would leave
+    // The node reboots: its clock restarts near 0. Stamped at receipt, then tracked again.
+    rig.clock.t += 3'000'000;
+    for (const CanFrame& f : raw_imu_frames<S>(10, 0, kGyro<S>, kAccel<S>, false, 1000)) rig.peer_send(f);
+    rig.poll();
+    hal::ImuSample<S> s;
+    ASSERT_TRUE(rig.backend.imu().read(s));
+    EXPECT_EQ(s.timestamp_ns, rig.clock.t);
+    EXPECT_TRUE(s.valid);
+    // A node that does not stamp (0): receipt.
+    rig.clock.t += 3'000'000;
+    for (const CanFrame& f : raw_imu_frames<S>(10, 1, kGyro<S>, kAccel<S>, false, 0)) rig.peer_send(f);
+    rig.poll();
+    ASSERT_TRUE(rig.backend.imu().read(s));
+    EXPECT_EQ(s.timestamp_ns, rig.clock.t);
+  }
 }
 
 TYPED_TEST(DroneCanInputs, BadImuConfigurationIsRefused) {

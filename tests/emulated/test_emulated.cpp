@@ -638,7 +638,7 @@ std::array<double, 9> mount_rotation() {
 
 // RawIMU transfers reassembled by dronecan::Receiver give back the plant's sample in the IMU's
 // axes (R^T times the {t} sample): float16 fields within half an ulp, |d| <= 2^-11 |x| + 2^-25,
-// the timestamp exactly; classic: 7 frames per transfer, transfer IDs 0, 1, ... mod 32; FD: one.
+// the timestamp as the node's clock reads it; classic: 7 frames per transfer, transfer IDs 0, 1, ... mod 32; FD: one.
 TEST(EmulatedImu, RawImuReassemblesToThePlantSample) {
   for (const bool fd : {false, true}) {
     SCOPED_TRACE(fd);
@@ -664,7 +664,10 @@ TEST(EmulatedImu, RawImuReassemblesToThePlantSample) {
         dc::RawImu<double> m;
         ASSERT_EQ(dc::decode_raw_imu(t.payload, t.len, !fd, m), protocols::Reject::none);
         const hal::ImuSample<double>& s = r->gimbal->imu().latest();
-        EXPECT_EQ(m.timestamp_usec, std::uint64_t(s.timestamp_ns / 1000));
+        // The node's own clock: the plant's time, 20 ppm fast, plus an offset (ImuOptions).
+        const sim::emulated::ImuOptions<double> node{};
+        EXPECT_EQ(m.timestamp_usec, std::uint64_t((double(s.timestamp_ns) * (1 + node.node_clock_ppm * 1e-6) +
+                                                   double(node.node_clock_offset_ns)) * 1e-3));
         EXPECT_EQ(s.timestamp_ns, k * kMs);
         const Eigen::Vector3d g = R.transpose() * s.gyro, a = R.transpose() * s.accel;
         for (int i = 0; i < 3; ++i) {
