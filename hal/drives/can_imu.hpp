@@ -112,8 +112,8 @@ template <typename S> class CanImu final : public ImuSource<S> {
   /// - node time) seen: the fastest delivery's. The stamp is then the sample's instant plus the
   /// bus's least delay (what imu_latency configures), not plus the age at which the node happened
   /// to publish it (a sensor not synchronised with the publication: up to a sample period, which
-  /// the latency compensation would not see). The least rises by at most 200 ppm of the time
-  /// between samples, so a node clock up to that much slower than ours is followed; a sample that
+  /// the latency compensation would not see). The least rises by at most 244 ppm (1/4096) of the
+  /// time between samples, so a node clock up to that much slower than ours is followed; a sample that
   /// would be stamped more than kReanchorNs before its receipt restarts the tracking. A node that
   /// sends 0 (unknown), a stamp that does not advance (a node that rebooted, or never fills it)
   /// or one past 2^53 us is stamped at its receipt, as before session 19.
@@ -129,7 +129,8 @@ template <typename S> class CanImu final : public ImuSource<S> {
     if (!have_offset_ || lag > offset_ns_ + kReanchorNs) {
       offset_ns_ = lag;
     } else {
-      const TimeNs risen = offset_ns_ + (received_ns - last_received_ns_) / 5000;  // 200 ppm
+      const TimeNs dt = received_ns - last_received_ns_;
+      const TimeNs risen = offset_ns_ + (dt > 0 ? dt >> 12 : 0);  // 1/4096: 244 ppm, by a shift (no 64-bit division)
       offset_ns_ = lag < risen ? lag : risen;
     }
     have_offset_ = true;

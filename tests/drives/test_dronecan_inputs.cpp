@@ -205,7 +205,7 @@ TYPED_TEST(DroneCanInputs, RawImuIsStampedAtItsInstantByTheNodesClock) {
       worst_receipt = std::max(worst_receipt, double(rig.clock.t - (instant + least)));
     }
     // Within 10 us (measured 5.2): the node's whole microseconds, and the offset's rise of up to
-    // 200 ppm of 3 ms per sample between the fastest deliveries (every 7th sample).
+    // 244 ppm of 3 ms per sample between the fastest deliveries (every 7th sample).
     EXPECT_LT(worst, 10'000.0) << ppm << " ppm";
     EXPECT_GT(worst_receipt, 2'800'000.0);  // what receipt stamping would leave
     // The node reboots: its clock restarts near 0. Stamped at receipt, then tracked again.
