@@ -314,6 +314,13 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
   static constexpr std::size_t kN = static_cast<std::size_t>(N);
   static constexpr S kTwoPi = S(6.283185307179586476925286766559);
 
+  /// What count_wraps keeps of a reading that wraps within one span.
+  template <typename T> struct Wraps {
+    bool have = false;     ///< a reading was taken
+    T last{};              ///< the last reading, as sent
+    std::int64_t spans = 0;  ///< whole spans turned past the range
+  };
+
   struct Joint {
     JointConfig cfg{};
     JointState<S> state{};
@@ -324,13 +331,9 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
     TxCounters tx{};
     // MIT
     std::uint8_t mit_error = 0;
-    bool mit_have_position = false;
-    S mit_last_position = S(0);  ///< the last reply's position as sent, within +-p_max [rad]
-    std::int64_t mit_wraps = 0;  ///< whole spans of 2 p_max the motor has turned past the range
+    Wraps<S> mit_position{};  ///< the reply's position as sent (within +-p_max), spans of 2 p_max
     // GM6020
-    bool gm_have_angle = false;
-    std::uint16_t gm_last_raw = 0;
-    std::int64_t gm_turns = 0;
+    Wraps<std::uint16_t> gm_angle{};  ///< the rotor's 0..8191 counts, whole turns
     S gm_motor_velocity = S(0);  ///< [rad/s], for the back-EMF term
     bool gm_velocity_known = false;
     std::int16_t gm_counts = 0;
@@ -402,25 +405,31 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
     return std::int64_t(x >= S(0) ? x + S(0.5) : x - S(0.5));
   }
 
+  /// The whole spans a reading that wraps within one span has turned (the GM6020's rotor
+  /// counts, the MIT reply's position): a step of more than half the span between two readings
+  /// is a wrap, the spans kept as an integer so float keeps its resolution. The first reading is
+  /// put in the span nearest the zero offset: first_spans is (zero offset - reading) / span.
+  template <typename T> static std::int64_t count_wraps(Wraps<T>& w, T reading, T half_span, S first_spans) {
+    if (w.have) {
+      const auto step = reading - w.last;  // (a count: promoted to int)
+      if (step > half_span) --w.spans;
+      if (step < -half_span) ++w.spans;
+    } else {
+      w.spans = nearest_whole(first_spans);
+    }
+    w.have = true;
+    w.last = reading;
+    return w.spans;
+  }
+
   /// The motor angle of an MIT reply: the 16-bit position holds +-p_max only, so a motor that
   /// turns past the range reappears at its other end (a continuous joint, or gear_ratio * joint
-  /// range above 2 p_max). A step of more than p_max (half the span) between two replies is
-  /// taken as such a wrap (valid below p_max per reply interval: 12 500 rad/s at 1 kHz for the
-  /// listed motors), whole spans kept as an integer so float keeps its resolution. The first
-  /// reply is put in the span nearest the zero offset (for a zero offset within the range: the
-  /// reply as sent), as the GM6020's first feedback is.
+  /// range above 2 p_max). Unwrapped by count_wraps (valid below p_max per reply interval:
+  /// 12 500 rad/s at 1 kHz for the listed motors); the first reply goes in the span nearest the
+  /// zero offset (for a zero offset within the range: the reply as sent), as the GM6020's does.
   S mit_unwrap(Joint& j, S p) {
     const S span = S(2) * j.cfg.mit_limits.p_max;
-    if (j.mit_have_position) {
-      const S step = p - j.mit_last_position;
-      if (step > j.cfg.mit_limits.p_max) --j.mit_wraps;
-      if (step < -j.cfg.mit_limits.p_max) ++j.mit_wraps;
-    } else {
-      j.mit_wraps = nearest_whole((j.cfg.zero_offset - p) / span);
-    }
-    j.mit_have_position = true;
-    j.mit_last_position = p;
-    return S(j.mit_wraps) * span + p;
+    return S(count_wraps(j.mit_position, p, j.cfg.mit_limits.p_max, (j.cfg.zero_offset - p) / span)) * span + p;
   }
 
   void handle_gm6020(Joint& j, const ReceivedFrame& rf) {
@@ -430,23 +439,15 @@ template <typename S, int N> class CanJointDrives final : public JointDrives<S, 
       r = protocols::Reject::unknown_id;  // not on a feedback ID; kept for safety
     if (j.counters.rx.count(r) != protocols::Reject::none) return;
     const protocols::gm6020::Feedback<S>& fb = m.feedback;
-    // Unwrap: the rotor angle is 0..8191 per turn; a step of more than half a turn between two
-    // feedbacks is taken as a wrap (valid below 30 000 rpm at 1 kHz feedback).
-    constexpr int kCounts = protocols::gm6020::kAngleCounts;
-    if (j.gm_have_angle) {
-      const int step = int(fb.angle_raw) - int(j.gm_last_raw);
-      if (step > kCounts / 2) --j.gm_turns;
-      if (step < -kCounts / 2) ++j.gm_turns;
-    } else {
-      // The first feedback: the whole turns that put the rotor nearest its zero offset. A
-      // single-turn encoder cannot tell more; a gimbal powers up within half a motor turn of
-      // home (else a joint resting at -0.1 deg would read 359.9 deg and trip its limit).
-      j.gm_turns = nearest_whole((j.cfg.zero_offset - fb.angle) / kTwoPi);
-    }
-    j.gm_have_angle = true;
-    j.gm_last_raw = fb.angle_raw;
+    // Unwrap (count_wraps): the rotor angle is 0..8191 per turn; a step of more than half a turn
+    // between two feedbacks is taken as a wrap (valid below 30 000 rpm at 1 kHz feedback). The
+    // first feedback: the whole turns that put the rotor nearest its zero offset. A
+    // single-turn encoder cannot tell more; a gimbal powers up within half a motor turn of
+    // home (else a joint resting at -0.1 deg would read 359.9 deg and trip its limit).
+    constexpr auto kHalfTurn = static_cast<std::uint16_t>(protocols::gm6020::kAngleCounts / 2);
+    const std::int64_t turns = count_wraps(j.gm_angle, fb.angle_raw, kHalfTurn, (j.cfg.zero_offset - fb.angle) / kTwoPi);
     // Whole turns and the count within the turn apart, so float keeps its resolution near 0.
-    const S motor_angle = S(j.gm_turns) * kTwoPi + fb.angle;
+    const S motor_angle = S(turns) * kTwoPi + fb.angle;
     set_motion(j, motor_angle, fb.velocity, rf.timestamp_ns);
     j.gm_motor_velocity = fb.velocity;
     j.gm_velocity_known = true;
