@@ -98,7 +98,7 @@ template <typename S> class AttitudeEstimator {
         R_ = R_ * rotation_between<S>(Vec3<S>(a / a.norm()), u_pred);
         orthonormalize<S>(R_);
       }
-      accel_f_ = R_ * a;
+      accel_f_ = mul<S>(R_, a);
       if (relevel && bias_filter_.started()) {  // one raw sample: vibration and all
         const S v = config_.accel_gate * config_.gravity;
         bias_filter_.level(R_, accel_f_.z() - config_.gravity, v * v);
@@ -588,8 +588,9 @@ inline Vec3<S> lever_arm_acceleration(const Mat3<S>& R0, const SE3<S>& g0t, cons
 ///   R_0 = R_t R_{0t}(q)^T (eq 100),
 ///   omega_0 = R_{0t} (omega_t - J_omega qd) (eq 102 solved for the base rate),
 ///   omega_0-dot and qdd by second-order filtered differentiators (the same filter),
-///   a_0 (world) = R_t f + g - lever_arm_acceleration low-passed,
-/// or the autopilot's attitude, rate and acceleration where it supplies them.
+///   a_0 (world) = R_t f + g - lever_arm_acceleration low-passed (aided too: the autopilot's
+///   acceleration is late and a mean over its period, which aliases the rotors' vibration),
+/// or the autopilot's attitude and rate where it supplies them.
 template <typename S, int N> class BaseEstimator {
  public:
   [[gnu::cold]] void configure(const EstimatorConfig<S>& c, S rate_hz) {
@@ -654,13 +655,9 @@ template <typename S, int N> class BaseEstimator {
     // Every input from the filter, so that the whole lever term lags by lag_ns(), which the
     // aided record gives back (AttitudeEstimator::record_compensation).
     lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd_f_, qdd_, w_f_, w_dot_);
-    Vec3<S> a0;
-    if (vehicle != nullptr && vehicle->has_acceleration) {
-      a0 = vehicle->acceleration;
-      accel_ = a0;
-    } else {
+    {
       const Vec3<S> g(S(0), S(0), -gravity_);
-      a0 = mul<S>(R_t, specific_force) + g - lever_;
+      const Vec3<S> a0 = mul<S>(R_t, specific_force) + g - lever_;
       accel_ += ka_ * (a0 - accel_);
       flush_tiny<S, 3>(accel_);
     }

@@ -124,7 +124,7 @@ template <typename S> class SetpointGenerator {
         break;
       case Mode::rate: {
         const Vec3<S> w = S(command_.pan_rate) * Vec3<S>::UnitZ() +
-                          mul_by_transpose<S>(goal_, home_) * Vec3<S>(command_.roll_rate, command_.tilt_rate, S(0));
+                          mul<S>(mul_by_transpose<S>(goal_, home_), Vec3<S>(command_.roll_rate, command_.tilt_rate, S(0)));
         goal_ = so3::exp<S>(Vec3<S>(w * dt_)) * goal_;
         orthonormalize<S>(goal_);
         goal_rate = w;

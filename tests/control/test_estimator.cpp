@@ -733,6 +733,43 @@ TYPED_TEST(EstimatorTest, BaseRateFromToolRateAndJoints) {
   }
 }
 
+// The vehicle's linear acceleration that the rate law's dynamics take is the IMU's, aided too:
+// the camera's specific force turned into the world plus g (the camera held still on a
+// vehicle accelerating at a), low-passed. An autopilot's acceleration is late and a mean over its
+// period; fed forward, a mean that aliased the rotors' vibration rang the rate loop (session 20:
+// a 15 Hz loop under 6 m/s^2 of 50 to 75 Hz vibration, 0.45 deg against 0.17 with the IMU's).
+// The autopilot's attitude and rate are still taken.
+TYPED_TEST(EstimatorTest, AidedBaseAccelerationIsTheImusNotTheAutopilots) {
+  using S = TypeParam;
+  Rng rng(37);
+  const Model<S, 3> m = test::random_model<3>(rng).template cast<S>();
+  Data<S, 3> d;
+  forward_kinematics<S, 3>(m, d, VecN<S, 3>(S(0.2), S(-0.4), S(0.3)));
+  body_jacobian<S, 3>(m, d);
+  const Mat3<S> R0 = rng.rotation().template cast<S>();
+  const Mat3<S> Rt = R0 * d.tool.R;
+  const Vec3<S> a(S(1.5), S(-2.0), S(0.7));  // the vehicle's true acceleration, world [m/s^2]
+  const Vec3<S> f = Rt.transpose() * Vec3<S>(a + Vec3<S>(S(0), S(0), S(9.81)));
+  hal::VehicleState<S> v;
+  v.valid = true;
+  v.has_acceleration = true;
+  v.acceleration = Vec3<S>(S(-4), S(3), S(5));  // a stale or aliased mean
+  v.has_rate = true;
+  v.rate = Vec3<S>(S(0.01), S(-0.02), S(0.03));
+  BaseEstimator<S, 3> base;
+  base.configure(EstimatorConfig<S>{}, S(1000));
+  for (int k = 0; k < 500; ++k)  // 0.5 s: the 30 Hz low-pass settled
+    base.update(d.tool, d.body_jacobian, VecN<S, 3>::Zero(), Rt, Vec3<S>::Zero(), f, &v);
+  // Less the lever arm's acceleration of the autopilot's vehicle rate (the camera sits off the
+  // vehicle origin; 3.6e-4 m/s^2 here).
+  const Vec3<S> want = a - base.lever_acceleration();
+  EXPECT_LT(base.lever_acceleration().norm(), S(1e-3));
+  EXPECT_LT((base.acceleration_world() - want).norm(), S(pick<S>(1e-4, 1e-9))) << base.acceleration_world().transpose();
+  const Vec3<S> body = base.motion().twist_dot.template tail<3>();
+  EXPECT_LT((body - R0.transpose() * want).norm(), S(pick<S>(1e-4, 1e-9)));
+  EXPECT_LT((base.motion().twist.template head<3>() - v.rate).norm(), S(pick<S>(1e-6, 1e-15)));
+}
+
 // The lever arm's acceleration d^2/dt^2 (R_0(t) p_0t(q(t))) against central differences of that
 // very expression (double), on random chains with joint offsets, a base turning about two axes
 // at once and every joint moving and accelerating: the joints' motion, the base's and their
