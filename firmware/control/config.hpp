@@ -195,79 +195,85 @@ template <typename S> inline S differentiator_lag(const EstimatorConfig<S>& e) {
          (e.base_rate_filter_hz > S(0) ? S(1) / (two_pi * e.base_rate_filter_hz) : S(0));
 }
 
+/// validate()'s two commonest checks, out of line (each inlined copy cost a Cortex-M image about
+/// 20 B): true when x is NaN, beyond 1e30, or not above zero (fails_positive) / below zero
+/// (fails_non_negative).
+template <typename S> [[gnu::cold, gnu::noinline]] bool fails_positive(S x) { return !(x > S(0) && x <= S(1e30)); }
+template <typename S> [[gnu::cold, gnu::noinline]] bool fails_non_negative(S x) { return !(x >= S(0) && x <= S(1e30)); }
+
 template <typename S, int N> [[gnu::cold]] inline const char* validate(const ControllerConfig<S, N>& c) {
   auto bad = [](S x) { return !(x == x) || x > S(1e30) || x < S(-1e30); };
-  if (bad(c.rate_hz) || c.rate_hz <= S(0)) return "rate_hz: must be positive";
+  if (fails_positive<S>(c.rate_hz)) return "rate_hz: must be positive";
   const Tuning<S>& t = c.tuning;
-  if (bad(t.rate_natural_frequency_hz) || t.rate_natural_frequency_hz <= S(0))
+  if (fails_positive<S>(t.rate_natural_frequency_hz))
     return "tuning.rate_natural_frequency_hz: must be positive";
   if (t.rate_natural_frequency_hz > c.rate_hz / S(10))
     return "tuning.rate_natural_frequency_hz: must be at most rate_hz / 10 (discrete-time stability)";
-  if (bad(t.rate_damping) || t.rate_damping <= S(0) || t.rate_damping > S(5))
+  if (fails_positive<S>(t.rate_damping) || t.rate_damping > S(5))
     return "tuning.rate_damping: must be in (0, 5]";
-  if (bad(t.pose_bandwidth_hz) || t.pose_bandwidth_hz <= S(0))
+  if (fails_positive<S>(t.pose_bandwidth_hz))
     return "tuning.pose_bandwidth_hz: must be positive";
   if (t.pose_bandwidth_hz > t.rate_natural_frequency_hz / S(2))
     return "tuning.pose_bandwidth_hz: must be at most half the rate natural frequency (cascade separation)";
   for (int i = 0; i < N; ++i)
     if (bad(c.torque_limit(i)) || c.torque_limit(i) <= S(0)) return "torque_limit: every entry must be positive";
-  if (bad(c.max_pose_rate) || c.max_pose_rate <= S(0)) return "max_pose_rate: must be positive";
-  if (bad(c.max_integral_accel) || c.max_integral_accel <= S(0)) return "max_integral_accel: must be positive";
-  if (bad(c.jacobian_damping) || c.jacobian_damping < S(0)) return "jacobian_damping: must be >= 0";
-  if (bad(c.friction_velocity) || c.friction_velocity <= S(0)) return "friction_velocity: must be positive";
-  if (bad(c.jacobian_threshold) || c.jacobian_threshold < S(0)) return "jacobian_threshold: must be >= 0";
-  if (bad(c.limit_zone) || c.limit_zone < S(0)) return "limit_zone: must be >= 0";
+  if (fails_positive<S>(c.max_pose_rate)) return "max_pose_rate: must be positive";
+  if (fails_positive<S>(c.max_integral_accel)) return "max_integral_accel: must be positive";
+  if (fails_non_negative<S>(c.jacobian_damping)) return "jacobian_damping: must be >= 0";
+  if (fails_positive<S>(c.friction_velocity)) return "friction_velocity: must be positive";
+  if (fails_non_negative<S>(c.jacobian_threshold)) return "jacobian_threshold: must be >= 0";
+  if (fails_non_negative<S>(c.limit_zone)) return "limit_zone: must be >= 0";
   const EstimatorConfig<S>& e = c.estimator;
-  if (bad(e.crossover_hz) || e.crossover_hz <= S(0) || e.crossover_hz > c.rate_hz / S(20))
+  if (fails_positive<S>(e.crossover_hz) || e.crossover_hz > c.rate_hz / S(20))
     return "estimator.crossover_hz: must be positive and at most rate_hz / 20";
-  if (bad(e.bias_crossover_hz) || e.bias_crossover_hz < S(0) || e.bias_crossover_hz > e.crossover_hz)
+  if (fails_non_negative<S>(e.bias_crossover_hz) || e.bias_crossover_hz > e.crossover_hz)
     return "estimator.bias_crossover_hz: must be in [0, crossover_hz]";
-  if (bad(e.accel_gate) || e.accel_gate <= S(0)) return "estimator.accel_gate: must be positive";
-  if (bad(e.accel_filter_hz) || e.accel_filter_hz <= S(0) || e.accel_filter_hz > c.rate_hz / S(4))
+  if (fails_positive<S>(e.accel_gate)) return "estimator.accel_gate: must be positive";
+  if (fails_positive<S>(e.accel_filter_hz) || e.accel_filter_hz > c.rate_hz / S(4))
     return "estimator.accel_filter_hz: must be positive and at most rate_hz / 4";
-  if (bad(e.rate_gate) || e.rate_gate <= S(0)) return "estimator.rate_gate: must be positive";
+  if (fails_positive<S>(e.rate_gate)) return "estimator.rate_gate: must be positive";
   if (e.aid_bin_ns < 100'000 || e.aid_bin_ns > 16'000'000) return "estimator.aid_bin_ns: must be in [0.1 ms, 16 ms]";
-  if (bad(e.calibration_s) || e.calibration_s < S(0)) return "estimator.calibration_s: must be >= 0";
-  if (bad(e.rest_rate) || e.rest_rate <= S(0)) return "estimator.rest_rate: must be positive";
-  if (bad(e.levelling_s) || e.levelling_s < S(0)) return "estimator.levelling_s: must be >= 0";
+  if (fails_non_negative<S>(e.calibration_s)) return "estimator.calibration_s: must be >= 0";
+  if (fails_positive<S>(e.rest_rate)) return "estimator.rest_rate: must be positive";
+  if (fails_non_negative<S>(e.levelling_s)) return "estimator.levelling_s: must be >= 0";
   if (bad(e.levelling_crossover_hz) || e.levelling_crossover_hz < e.crossover_hz ||
       e.levelling_crossover_hz > c.rate_hz / S(20))
     return "estimator.levelling_crossover_hz: must be in [crossover_hz, rate_hz / 20]";
-  if (bad(e.base_accel_filter_hz) || e.base_accel_filter_hz <= S(0))
+  if (fails_positive<S>(e.base_accel_filter_hz))
     return "estimator.base_accel_filter_hz: must be positive";
-  if (bad(e.base_angular_accel_filter_hz) || e.base_angular_accel_filter_hz <= S(0))
+  if (fails_positive<S>(e.base_angular_accel_filter_hz))
     return "estimator.base_angular_accel_filter_hz: must be positive";
-  if (bad(e.base_rate_filter_hz) || e.base_rate_filter_hz < S(0))
+  if (fails_non_negative<S>(e.base_rate_filter_hz))
     return "estimator.base_rate_filter_hz: must be >= 0";
   // The lever arm's acceleration is recorded this late beside the specific force, and an aid
   // waits for it: the 256 ms record must still hold the window (up to 0.1 s) by then.
   if (!(differentiator_lag<S>(e) <= S(0.1)))
     return "estimator.base_rate_filter_hz: the differentiators' delay must be at most 0.1 s (docs/tuning.md)";
-  if (bad(e.gravity) || e.gravity <= S(0)) return "estimator.gravity: must be positive";
-  if (bad(e.accel_bias_sigma) || e.accel_bias_sigma < S(0) || e.accel_bias_sigma > S(10))
+  if (fails_positive<S>(e.gravity)) return "estimator.gravity: must be positive";
+  if (fails_non_negative<S>(e.accel_bias_sigma) || e.accel_bias_sigma > S(10))
     return "estimator.accel_bias_sigma: must be in [0, 10] m/s^2";
-  if (bad(e.accel_bias_walk) || e.accel_bias_walk < S(0) || e.accel_bias_walk > S(1))
+  if (fails_non_negative<S>(e.accel_bias_walk) || e.accel_bias_walk > S(1))
     return "estimator.accel_bias_walk: must be in [0, 1] m/s^2/sqrt(s)";
-  if (bad(e.vehicle_accel_density) || e.vehicle_accel_density <= S(0) || bad(e.autopilot_accel_density) ||
-      e.autopilot_accel_density <= S(0) || bad(e.levelling_accel_density) || e.levelling_accel_density <= S(0))
+  if (fails_positive<S>(e.vehicle_accel_density) || bad(e.autopilot_accel_density) ||
+      e.autopilot_accel_density <= S(0) || fails_positive<S>(e.levelling_accel_density))
     return "estimator.vehicle_accel_density, autopilot_accel_density, levelling_accel_density: must be positive";
-  if (bad(c.bias_probe_angle) || c.bias_probe_angle < S(0) || c.bias_probe_angle > S(2.1))
+  if (fails_non_negative<S>(c.bias_probe_angle) || c.bias_probe_angle > S(2.1))
     return "bias_probe_angle: must be in [0, 120 deg]";
   if (e.imu_latency_ns < 0 || e.imu_latency_ns > 100'000'000) return "estimator.imu_latency: must be in [0, 100 ms]";
   const SetpointConfig<S>& s = c.setpoint;
-  if (bad(s.max_rate) || s.max_rate <= S(0)) return "setpoint.max_rate: must be positive";
-  if (bad(s.max_acceleration) || s.max_acceleration <= S(0)) return "setpoint.max_acceleration: must be positive";
-  if (bad(s.follow_deadband) || s.follow_deadband < S(0)) return "setpoint.follow_deadband: must be >= 0";
-  if (bad(s.follow_time_constant) || s.follow_time_constant < S(0))
+  if (fails_positive<S>(s.max_rate)) return "setpoint.max_rate: must be positive";
+  if (fails_positive<S>(s.max_acceleration)) return "setpoint.max_acceleration: must be positive";
+  if (fails_non_negative<S>(s.follow_deadband)) return "setpoint.follow_deadband: must be >= 0";
+  if (fails_non_negative<S>(s.follow_time_constant))
     return "setpoint.follow_time_constant: must be >= 0";
-  if (bad(s.fpv_time_constant) || s.fpv_time_constant < S(0)) return "setpoint.fpv_time_constant: must be >= 0";
-  if (bad(s.command_rate_limit) || s.command_rate_limit <= S(0)) return "setpoint.command_rate_limit: must be positive";
+  if (fails_non_negative<S>(s.fpv_time_constant)) return "setpoint.fpv_time_constant: must be >= 0";
+  if (fails_positive<S>(s.command_rate_limit)) return "setpoint.command_rate_limit: must be positive";
   const SupervisorConfig<S>& v = c.supervisor;
   if (v.imu_timeout_ns <= 0) return "supervisor.imu_timeout: must be positive";
   if (v.joint_timeout_ns <= 0) return "supervisor.joint_timeout: must be positive";
   if (v.runaway_time_ns <= 0) return "supervisor.runaway_time: must be positive";
   if (v.recovery_ns < 0) return "supervisor.recovery_time: must be >= 0";
-  if (bad(v.runaway_error) || v.runaway_error <= S(0)) return "supervisor.runaway_error: must be positive";
+  if (fails_positive<S>(v.runaway_error)) return "supervisor.runaway_error: must be positive";
   // A sample is at least imu_latency and a tick old: the latency compensation's record (31 tick
   // intervals) must reach that with a tick to spare (older ones, after a gap, are predicted over
   // the record only).

@@ -87,8 +87,7 @@ template <typename S, int N> class Controller {
     probe_ = Probe::off;
     heading_aligned_ = false;
     last_vehicle_ns_ = 0;
-    history_.reset();
-    sample_ns_ = -1;
+    predictor_.reset();
     compensate_ = config.estimator.latency_compensation && config.rate_law == RateLaw::computed_torque;
     configured_ = true;
     return nullptr;
@@ -165,9 +164,8 @@ template <typename S, int N> class Controller {
       hal::ImuSample<S> imu = in.imu;  // on the clock of its instant
       imu.timestamp_ns = sample_instant(in.imu.timestamp_ns);
       // The instant the latency compensation predicts from: a good sample's.
-      if (compensate_ && imu.valid && imu.gyro.allFinite() && imu.accel.allFinite() && imu.timestamp_ns > sample_ns_ &&
-          imu.timestamp_ns <= in.now_ns)
-        sample_ns_ = imu.timestamp_ns;
+      if (compensate_ && imu.valid && imu.gyro.allFinite() && imu.accel.allFinite())
+        predictor_.take(imu.timestamp_ns, in.now_ns);
       // Aided, the lever arm's acceleration is recorded beside the specific force (below, after
       // the base estimate), so that aid() compares the vehicle origin's.
       estimator_.set_commanded_turn(active && reference_turns());
@@ -265,7 +263,7 @@ template <typename S, int N> class Controller {
     out_.mode = setpoint_.mode();
     out_.tool_estimate = estimator_.orientation();
     out_.rate_estimate = tool_rate_;
-    if (compensate_) history_.push(in.now_ns, commanded);
+    if (compensate_) predictor_.push(in.now_ns, commanded);
     return out_;
   }
 
@@ -295,16 +293,12 @@ template <typename S, int N> class Controller {
     return stamp >= lowest + lat ? stamp - lat : lowest;
   }
 
-  /// The tool's rate for the rate loop (tool_rate_). With the latency compensated (a Smith
-  /// predictor; never for the PID-only baseline, which has no model to predict with): the IMU
-  /// sample's rate plus what the commands given since its instant add by the law's own model
-  /// (CommandHistory::commanded_since). The attitude stays the sample's (its change over a few
-  /// milliseconds is below the estimate's noise).
+  /// The tool's rate for the rate loop (tool_rate_): the estimator's, or with the latency
+  /// compensated (never for the PID-only baseline, which has no model to predict with) the
+  /// RatePredictor's.
   void predict(hal::TimeNs now) {
-    tool_rate_ = estimator_.rate();
-    // sample_ns_ is set only when compensating; a sample of this instant has nothing to predict,
-    // one older than the record (after a gap) gets the commands the record holds.
-    if (sample_ns_ >= 0 && sample_ns_ < now) tool_rate_ += history_.commanded_since(sample_ns_, now);
+    tool_rate_ = compensate_ ? predictor_.predict(estimator_.rate(), now, state_ == hal::Lifecycle::active)
+                             : estimator_.rate();
   }
 
   [[gnu::cold]] void activate(const Mat3<S>& R0) {
@@ -539,8 +533,7 @@ template <typename S, int N> class Controller {
   Data<S, N> data_{};
   // The latency compensation: the record of the last ticks' commands, the last IMU sample's
   // instant; the tool's rate for the rate loop (predict()).
-  CommandHistory<S> history_;  // (not value-initialised: its reset() state needs no zeroed ring)
-  hal::TimeNs sample_ns_ = -1;
+  RatePredictor<S> predictor_;
   bool compensate_ = false;
   Vec3<S> tool_rate_ = Vec3<S>::Zero();
   AttitudeEstimator<S> estimator_{};

@@ -456,7 +456,7 @@ template <typename S> class AttitudeEstimator {
     count_ = 0;
   }
 
-  void calibrate(const hal::ImuSample<S>& s, const Mat3<S>& tool_in_base) {
+  [[gnu::cold]] void calibrate(const hal::ImuSample<S>& s, const Mat3<S>& tool_in_base) {
     if (count_ == 0) calibration_start_ns_ = s.timestamp_ns;
     gyro_min_ = gyro_min_.cwiseMin(s.gyro);
     gyro_max_ = gyro_max_.cwiseMax(s.gyro);

@@ -1,5 +1,6 @@
 // CommandHistory: the ring of the last ticks' commands, and the rate they add since an instant
-// (fine quadrature and closed forms for piecewise-constant accelerations).
+// (fine quadrature and closed forms for piecewise-constant accelerations); RatePredictor on an
+// exactly integrated camera.
 #include "control/command_history.hpp"
 
 #include "control_support.hpp"
@@ -60,6 +61,60 @@ TYPED_TEST(CommandHistoryTest, CommandedRateSinceAnInstant) {
   EXPECT_EQ(h.commanded_since(now, now).norm(), S(0));
   dr = h.commanded_since(-kMs, now);
   EXPECT_NEAR(double(dr.x()), (0 + 1 + 2 + 3 + 4 + 5 * 0.6) * 1e-3, 10 * tol<S>());
+}
+
+// RatePredictor: a camera whose rate follows the commands plus an acceleration they do not ask
+// (unmodelled friction: a constant d, then a reversal), sampled 1.5 ms late at a 1 kHz tick with
+// varying commands. The rate is integrated exactly (piecewise linear). The prediction meets the
+// true rate at the tick's instant once the 10 Hz low-pass has settled; the commands alone (the
+// predictor before session 20) miss it by d times the age. A sample of the tick's instant is
+// its own prediction.
+TYPED_TEST(CommandHistoryTest, PredictorLearnsTheAccelerationTheCommandsDoNotAsk) {
+  using S = TypeParam;
+  const hal::TimeNs tick = kMs, age = 1'500'000;
+  std::vector<hal::TimeNs> t_k;  // tick instants
+  std::vector<Vec3<double>> w_k, slope_k;  // the true rate at each tick, its slope until the next
+  auto rate_at = [&](hal::TimeNs t) {  // the true rate at t (t within the ticks so far)
+    std::size_t k = t_k.size() - 1;
+    while (t_k[k] > t) --k;
+    return Vec3<double>(w_k[k] + slope_k[k] * (double(t - t_k[k]) * 1e-9));
+  };
+  RatePredictor<S> p;
+  p.reset();
+  Vec3<double> w(0.01, -0.02, 0.005), d(3.0, -2.0, 1.5);  // d [rad/s^2]: what the commands do not ask
+  double worst_settled = 0, worst_commands_only = 1e9;
+  for (int k = 0; k < 1200; ++k) {
+    const hal::TimeNs now = 10 * kMs + k * tick;
+    if (k == 800) d = -d;  // the friction reverses
+    const Vec3<double> nu(20 * std::sin(0.05 * k), 15 * std::cos(0.031 * k), 5.0);
+    t_k.push_back(now);
+    w_k.push_back(w);
+    slope_k.push_back(nu + d);
+    if (k >= 2) {
+      const hal::TimeNs ts = now - age;
+      p.take(ts, now);
+      const Vec3<S> got = p.predict(rate_at(ts).template cast<S>(), now, true);
+      const double err = (got.template cast<double>() - w).norm();
+      // Settled: 0.5 s after the start and after the reversal (five of the low-pass's 16 ms).
+      if ((k > 500 && k < 800) || k > 1100) {
+        worst_settled = std::max(worst_settled, err);
+        worst_commands_only = std::min(worst_commands_only, (got.template cast<double>() - double(age) * 1e-9 *
+                                                                  p.disturbance().template cast<double>() - w).norm());
+      }
+    }
+    p.push(now, nu.template cast<S>());
+    w += (nu + d) * (double(tick) * 1e-9);
+  }
+  const double miss = d.norm() * double(age) * 1e-9;  // 4.2e-3 rad/s
+  const double bound = std::is_same_v<S, float> ? 2e-5 : 1e-9;  // rad/s
+  EXPECT_LT(worst_settled, bound);
+  EXPECT_GT(worst_commands_only, 0.99 * miss);
+  EXPECT_NEAR(double(p.disturbance().x()), d.x(), 1e-3);
+  // A sample of this instant is used as it is.
+  const hal::TimeNs now = t_k.back() + tick;
+  p.take(now, now);
+  const Vec3<S> w0(S(0.1), S(0.2), S(0.3));
+  EXPECT_EQ(p.predict(w0, now, true), w0);
 }
 
 }  // namespace

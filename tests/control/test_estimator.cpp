@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace {
 
@@ -69,7 +70,7 @@ template <typename S> AttitudeEstimator<S> calibrated_at(const Mat3<double>& R, 
 }
 
 // hal::nanoseconds and hal::seconds (the estimator's dt, the aid windows) give what the plain
-// 64-bit conversion gives, on both sides of the 32-bit shortcut.
+// 64-bit conversion gives, on both sides of the 32-bit shortcut (in float, beyond it, to 1 ulp).
 TYPED_TEST(EstimatorTest, TimeDifferencesConvertAsThe64BitConversion) {
   using S = TypeParam;
   for (const hal::TimeNs d : {hal::TimeNs(0), hal::TimeNs(1), hal::TimeNs(-1), hal::TimeNs(1'000'000), hal::TimeNs(-999'999),
@@ -78,6 +79,25 @@ TYPED_TEST(EstimatorTest, TimeDifferencesConvertAsThe64BitConversion) {
                               std::numeric_limits<hal::TimeNs>::max(), std::numeric_limits<hal::TimeNs>::min()}) {
     EXPECT_EQ(hal::nanoseconds<S>(d), S(d)) << d;
     EXPECT_EQ(hal::seconds<S>(d), S(d) * S(1e-9)) << d;
+  }
+  // Beyond 32 bits the conversion goes by the two 32-bit words (no 64-bit library conversion on a
+  // 32-bit core): in double the same value, in float within one rounding more (1 ulp).
+  Rng rng(41);
+  int differ = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double mag = std::ldexp(1.0, 31 + int(rng.uniform(0, 31)));
+    const hal::TimeNs d = hal::TimeNs(rng.uniform(-1, 1) * mag);
+    if (d > -2147483647 && d < 2147483647) continue;
+    const S got = hal::nanoseconds<S>(d), want = S(d);
+    if (std::is_same_v<S, double>) {
+      EXPECT_EQ(got, want) << d;
+    } else {
+      EXPECT_LE(std::abs(got - want), std::abs(want) * std::numeric_limits<S>::epsilon()) << d;
+    }
+    differ += got != want;
+  }
+  if (std::is_same_v<S, double>) {
+    EXPECT_EQ(differ, 0);
   }
 }
 
