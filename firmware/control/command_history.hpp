@@ -69,8 +69,8 @@ template <typename S, int Capacity = kCommandHistoryTicks> class CommandHistory 
 /// The latency compensation's prediction of the camera's rate (a Smith predictor on the law's
 /// model): the IMU sample's rate plus what the commands given since its instant add
 /// (CommandHistory::commanded_since) plus, over the sample's age, the acceleration the camera
-/// made beyond the commands' (disturbance()). The attitude stays the sample's (its change over a
-/// few milliseconds is below the estimate's noise).
+/// made beyond the commands' (disturbance()). The pose law's attitude is turned over the same
+/// age (Controller::predicted_attitude).
 ///
 /// The disturbance: how much faster the camera's rate changed from the previous sample to this
 /// one than the commands of that span asked (unmodelled friction, the model's inertia and mass
@@ -118,6 +118,8 @@ template <typename S> class RatePredictor {
   /// The tick at now and the tool angular acceleration its command asks for (CommandHistory::push).
   void push(hal::TimeNs now, const Vec3<S>& accel) { history_.push(now, accel); }
   const Vec3<S>& disturbance() const { return disturbance_; }
+  /// The last taken sample's instant (-1 before the first).
+  hal::TimeNs sample_ns() const { return sample_ns_; }
 
  private:
   // since: what the commands add from this sample to now. The commands of the span between the

@@ -216,7 +216,7 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
   if (t.pose_bandwidth_hz > t.rate_natural_frequency_hz / S(2))
     return "tuning.pose_bandwidth_hz: must be at most half the rate natural frequency (cascade separation)";
   for (int i = 0; i < N; ++i)
-    if (bad(c.torque_limit(i)) || c.torque_limit(i) <= S(0)) return "torque_limit: every entry must be positive";
+    if (fails_positive<S>(c.torque_limit(i))) return "torque_limit: every entry must be positive";
   if (fails_positive<S>(c.max_pose_rate)) return "max_pose_rate: must be positive";
   if (fails_positive<S>(c.max_integral_accel)) return "max_integral_accel: must be positive";
   if (fails_non_negative<S>(c.jacobian_damping)) return "jacobian_damping: must be >= 0";

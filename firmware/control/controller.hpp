@@ -236,7 +236,7 @@ template <typename S, int N> class Controller {
       if (N < 3 || blocked_ != 0) follow_unreachable();
       if (probe_ != Probe::off) probe(in.now_ns);
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())));
-      const PoseCommand<S> pc = pose_.compute(estimator_.orientation(), ref);
+      const PoseCommand<S> pc = pose_.compute(compensate_ ? predicted_attitude(in.now_ns) : estimator_.orientation(), ref);
       if (blocked_ != 0 || near_a_limit()) update_blocked(pc.rate);
       const RateOutput<S, N>& ro =
           rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_, blocked_);
@@ -299,6 +299,16 @@ template <typename S, int N> class Controller {
   void predict(hal::TimeNs now) {
     tool_rate_ = compensate_ ? predictor_.predict(estimator_.rate(), now, state_ == hal::Lifecycle::active)
                              : estimator_.rate();
+  }
+
+  /// The camera's attitude at now: the IMU sample's, turned over the sample's age at the mean of
+  /// its rate and the predicted one (trapezoid, in {t}). A camera slewing at 100 deg/s is 0.2 deg
+  /// from its 2 ms-old sample.
+  Mat3<S> predicted_attitude(hal::TimeNs now) const {
+    const hal::TimeNs t = predictor_.sample_ns();
+    if (!(t >= 0 && t < now)) return estimator_.orientation();
+    const S h = S(0.5) * hal::seconds<S>(now - t);
+    return mul<S>(estimator_.orientation(), so3::exp<S>(Vec3<S>(h * (estimator_.rate() + tool_rate_))));
   }
 
   [[gnu::cold]] void activate(const Mat3<S>& R0) {

@@ -307,7 +307,7 @@ template <typename S> class AttitudeEstimator {
     }
   }
 
-  bool apply_aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
+  [[gnu::cold]] bool apply_aid(hal::TimeNs from_ns, hal::TimeNs to_ns, const Vec3<S>& expected_world) {
     aid_accepted_ = false;
     if (phase_ != Phase::running || levelling_) return false;  // levelling: the accelerometer at rest is better
     const std::int64_t bin = config_.aid_bin_ns;

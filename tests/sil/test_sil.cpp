@@ -520,10 +520,27 @@ TEST(Runner, LatencyCompensationHoldsTheCameraWithAThreeMillisecondImu) {
     o.use_float = use_float;
     const sil::RunResult on = sil::run_scenario(with("true"), o), off = sil::run_scenario(with("false"), o);
     EXPECT_EQ(on.final_state, "active") << on.scalar;
-    EXPECT_LT(on.error.max, 0.1) << on.scalar << ", deg";  // measured 0.056 (double), 0.052 (float)
-    EXPECT_GT(off.error.max, 0.3) << off.scalar << ", deg";  // measured 0.55, 0.56
+    EXPECT_LT(on.error.max, 0.1) << on.scalar << ", deg";  // measured 0.061 (double), 0.059 (float)
+    EXPECT_GT(off.error.max, 0.3) << off.scalar << ", deg";  // measured 0.94, 1.03
     std::printf("%s: peak %.4f deg compensated, %.4f deg not\n", on.scalar.c_str(), on.error.max, off.error.max);
   }
+}
+
+// The attitude too is brought over the sample's age (Controller::predicted_attitude): the steps
+// scenario's slews with a 3 ms-late IMU held 0.52 deg peak (8 seeds' mean) when the pose law took
+// the sample's attitude, the camera's turn over 3 ms; 0.047 turned. Compensation off, the rate
+// loop rings through the 3 ms.
+TEST(Runner, LatencyCompensationTurnsTheAttitudeOverTheSamplesAge) {
+  sil::Scenario sc = sil::load_scenario(kSource + "/sim/scenarios/steps.toml");
+  sc.imu_latency_ms = 3;
+  static_cast<host::ControllerSettings&>(sc).imu_timeout = 0.01;
+  const sil::RunResult on = sil::run_scenario(sc, {});
+  static_cast<host::ControllerSettings&>(sc).latency_compensation = false;
+  const sil::RunResult off = sil::run_scenario(sc, {});
+  EXPECT_EQ(on.final_state, "active");
+  EXPECT_LT(on.error.max, 0.1) << "deg";  // measured 0.05
+  EXPECT_GT(off.error.max, 0.3) << "deg";  // measured 1.5
+  std::printf("steps, IMU 3 ms late: peak %.4f deg compensated, %.4f deg not\n", on.error.max, off.error.max);
 }
 
 // Rotor vibration above the IMU's Nyquist frequency gets a warning; the shipped scenarios none.
