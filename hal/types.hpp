@@ -17,13 +17,18 @@ using TimeNs = std::int64_t;
 /// A time difference in ns as the scalar S. A 64-bit integer becomes a float by a library call on
 /// a 32-bit core (about 40 instructions, and 630 B of libgcc's soft-float adder it shares code
 /// with); a difference within +-2.1 s fits 32 bits and converts in one instruction, with the same
-/// value. A longer one converts by its two 32-bit words (one rounding more in float; in double the
-/// same value below 2^53).
+/// value. A longer one converts there by its two 32-bit words (nanoseconds_by_words: one rounding
+/// more in float; in double the same value below 2^53); a 64-bit core converts it itself.
 template <typename S> [[gnu::cold, gnu::noinline]] S nanoseconds_by_words(TimeNs d) {
   return S(std::int32_t(d >> 32)) * S(4294967296.0) + S(std::uint32_t(std::uint64_t(d) & 0xffffffffu));
 }
 template <typename S> inline S nanoseconds(TimeNs d) {
-  return d > -2147483647 && d < 2147483647 ? S(std::int32_t(d)) : nanoseconds_by_words<S>(d);
+  if (d > -2147483647 && d < 2147483647) return S(std::int32_t(d));
+  if constexpr (sizeof(void*) >= 8) {
+    return S(d);
+  } else {
+    return nanoseconds_by_words<S>(d);
+  }
 }
 /// A time difference in seconds as the scalar S.
 template <typename S> inline S seconds(TimeNs d) { return nanoseconds<S>(d) * S(1e-9); }

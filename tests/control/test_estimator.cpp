@@ -80,15 +80,16 @@ TYPED_TEST(EstimatorTest, TimeDifferencesConvertAsThe64BitConversion) {
     EXPECT_EQ(hal::nanoseconds<S>(d), S(d)) << d;
     EXPECT_EQ(hal::seconds<S>(d), S(d) * S(1e-9)) << d;
   }
-  // Beyond 32 bits the conversion goes by the two 32-bit words (no 64-bit library conversion on a
-  // 32-bit core): in double the same value, in float within one rounding more (1 ulp).
+  // Beyond 32 bits a 32-bit core converts by the two 32-bit words (no 64-bit library conversion):
+  // in double the same value, in float within one rounding more (1 ulp).
   Rng rng(41);
   int differ = 0;
   for (int k = 0; k < 20000; ++k) {
     const double mag = std::ldexp(1.0, 31 + int(rng.uniform(0, 31)));
     const hal::TimeNs d = hal::TimeNs(rng.uniform(-1, 1) * mag);
     if (d > -2147483647 && d < 2147483647) continue;
-    const S got = hal::nanoseconds<S>(d), want = S(d);
+    const S got = hal::nanoseconds_by_words<S>(d), want = S(d);
+    EXPECT_EQ(hal::nanoseconds<S>(d), sizeof(void*) >= 8 ? want : got) << d;
     if (std::is_same_v<S, double>) {
       EXPECT_EQ(got, want) << d;
     } else {
