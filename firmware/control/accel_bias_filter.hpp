@@ -13,7 +13,7 @@ namespace gimbal::control {
 ///   v   the vehicle's acceleration, taken as white of density r [m^2/s^3].
 /// While the camera keeps its pose only c + R b is seen; when it turns against gravity, R changes
 /// and the two separate, and the filter, which knows since the calibration that c = -R b, takes
-/// the new residual for bias rather than for a tilt. The state's mean is fed back after every
+/// the changed residual for bias rather than for a tilt. The state's mean is fed back after every
 /// update (error state): the tilt into R, the bias into b_hat (both the estimator's); only dg is
 /// kept here.
 /// Process noise: the tilt's is q_tilt = (2 pi f_c)^2 r (r: the measurement's noise density), so

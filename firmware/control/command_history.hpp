@@ -98,7 +98,7 @@ template <typename S> class RatePredictor {
     }
   }
   /// The camera's rate at now, from the last taken sample's rate w (in {t}); learns the
-  /// disturbance when a new sample was taken this tick and learn is true (the loop active: its
+  /// disturbance when a fresh sample was taken this tick and learn is true (the loop active: its
   /// commands act). A sample of this instant is used as it is, and learns nothing: with every
   /// sample at its tick's instant the predictor costs no more than a comparison.
   Vec3<S> predict(const Vec3<S>& w, hal::TimeNs now, bool learn) {

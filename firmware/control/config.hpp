@@ -84,7 +84,7 @@ template <typename S> struct EstimatorConfig {
   /// levels the estimate at levelling_crossover_hz, without the bias integrator and without the
   /// autopilot's noisier acceleration, for this long [s] (0: none). It ends early when the vehicle
   /// moves while the camera holds still (the magnitude out of the gate, or rotor ripple). The recenter turns the camera
-  /// within it, and an accelerometer bias tilts the estimate by a different angle in the new
+  /// within it, and an accelerometer bias tilts the estimate by a different angle in the other
   /// pose: at the run's crossover that change took tens of seconds to settle.
   S levelling_s = S(5.0);
   S levelling_crossover_hz = S(0.5);
@@ -254,8 +254,8 @@ template <typename S, int N> [[gnu::cold]] inline const char* validate(const Con
     return "estimator.accel_bias_sigma: must be in [0, 10] m/s^2";
   if (fails_non_negative<S>(e.accel_bias_walk) || e.accel_bias_walk > S(1))
     return "estimator.accel_bias_walk: must be in [0, 1] m/s^2/sqrt(s)";
-  if (fails_positive<S>(e.vehicle_accel_density) || bad(e.autopilot_accel_density) ||
-      e.autopilot_accel_density <= S(0) || fails_positive<S>(e.levelling_accel_density))
+  if (fails_positive<S>(e.vehicle_accel_density) || fails_positive<S>(e.autopilot_accel_density) ||
+      fails_positive<S>(e.levelling_accel_density))
     return "estimator.vehicle_accel_density, autopilot_accel_density, levelling_accel_density: must be positive";
   if (fails_non_negative<S>(c.bias_probe_angle) || c.bias_probe_angle > S(2.1))
     return "bias_probe_angle: must be in [0, 120 deg]";

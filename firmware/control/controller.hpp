@@ -236,7 +236,7 @@ template <typename S, int N> class Controller {
       if (N < 3 || blocked_ != 0) follow_unreachable();
       if (probe_ != Probe::off) probe(in.now_ns);
       const Reference<S>& ref = setpoint_.step(R0, mul<S>(R0, Vec3<S>(base_.motion().twist.template head<3>())));
-      const PoseCommand<S> pc = pose_.compute(compensate_ ? predicted_attitude(in.now_ns) : estimator_.orientation(), ref);
+      const PoseCommand<S> pc = pose_.compute(predicted_attitude(in.now_ns), ref);
       if (blocked_ != 0 || near_a_limit()) update_blocked(pc.rate);
       const RateOutput<S, N>& ro =
           rate_.compute(model_, data_, base_.motion(), qd_, pc.rate, pc.rate_dot, tool_rate_, &q_, blocked_);
@@ -301,7 +301,8 @@ template <typename S, int N> class Controller {
                              : estimator_.rate();
   }
 
-  /// The camera's attitude at now: the IMU sample's, turned over the sample's age at the mean of
+  /// The camera's attitude at now: the IMU sample's, turned over the sample's age (with the latency
+  /// compensated; without it the predictor takes no sample and this is the estimate) at the mean of
   /// its rate and the predicted one (trapezoid, in {t}). A camera slewing at 100 deg/s is 0.2 deg
   /// from its 2 ms-old sample.
   Mat3<S> predicted_attitude(hal::TimeNs now) const {
@@ -541,8 +542,8 @@ template <typename S, int N> class Controller {
   ControllerConfig<S, N> config_{};
   Model<S, N> model_{};
   Data<S, N> data_{};
-  // The latency compensation: the record of the last ticks' commands, the last IMU sample's
-  // instant; the tool's rate for the rate loop (predict()).
+  // The latency compensation (RatePredictor: the last ticks' commands, the last IMU sample's
+  // instant, the disturbance); the tool's rate for the rate loop (predict()).
   RatePredictor<S> predictor_;
   bool compensate_ = false;
   Vec3<S> tool_rate_ = Vec3<S>::Zero();

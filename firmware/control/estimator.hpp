@@ -655,12 +655,9 @@ template <typename S, int N> class BaseEstimator {
     // Every input from the filter, so that the whole lever term lags by lag_ns(), which the
     // aided record gives back (AttitudeEstimator::record_compensation).
     lever_ = lever_arm_acceleration<S, N>(R0, g0t, J, qd_f_, qdd_, w_f_, w_dot_);
-    {
-      const Vec3<S> g(S(0), S(0), -gravity_);
-      const Vec3<S> a0 = mul<S>(R_t, specific_force) + g - lever_;
-      accel_ += ka_ * (a0 - accel_);
-      flush_tiny<S, 3>(accel_);
-    }
+    const Vec3<S> g(S(0), S(0), -gravity_);
+    accel_ += ka_ * (Vec3<S>(mul<S>(R_t, specific_force) + g - lever_) - accel_);
+    flush_tiny<S, 3>(accel_);
     motion_.pose.R = R0;
     motion_.pose.p.setZero();
     motion_.twist << w0, Vec3<S>::Zero();

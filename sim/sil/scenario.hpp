@@ -129,8 +129,8 @@ std::vector<std::string> scenario_warnings(const Scenario& sc);
 /// The same for a run over CAN (`gimbal sim --can-config`) whose IMU is a DroneCAN node publishing
 /// RawIMU at raw_imu_rate_hz: a sensor (the scenario's imu.rate_hz) slower than twice that rate.
 /// Each RawIMU then carries one or two sensor samples, the newest up to a sample period old
-/// (docs/performance.md: a 333 Hz sensor behind a 333 Hz RawIMU rang at a 333 Hz loop, 6.4 deg on a
-/// still vehicle; 500 Hz held 0.26 deg, 1 kHz 0.032).
+/// (docs/performance.md: a 333 Hz sensor behind a 333 Hz RawIMU rang at a 333 Hz loop, 6.5 deg on a
+/// still vehicle; 500 Hz held 0.032 deg, 1 kHz 0.027, since session 20).
 std::vector<std::string> can_warnings(const Scenario& sc, double raw_imu_rate_hz);
 
 }  // namespace gimbal::sil
